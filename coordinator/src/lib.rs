@@ -1,0 +1,1 @@
+//! Run and phase scheduling, registry, checkpoint store.

@@ -1,0 +1,168 @@
+//! Rigid transforms and the rotation conventions shared by every process.
+//!
+//! The world is Z-up, X forward. Quaternions are `glam::DQuat` (x, y, z, w). The *heading frame* of a
+//! body is the world frame rotated by the body's yaw alone: HOVER expresses commands and observations in
+//! it so that they do not depend on where the robot faces.
+
+pub use glam::{DMat3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// A rigid transform: first rotate, then translate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub translation: DVec3,
+    pub rotation: DQuat,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Pose {
+    pub const IDENTITY: Pose = Pose { translation: DVec3::ZERO, rotation: DQuat::IDENTITY };
+
+    pub fn new(translation: DVec3, rotation: DQuat) -> Self {
+        Self { translation, rotation }
+    }
+
+    pub fn from_translation(translation: DVec3) -> Self {
+        Self { translation, rotation: DQuat::IDENTITY }
+    }
+
+    /// `self * other`: the pose of a frame given in `self`'s coordinates, expressed where `self` is.
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose {
+            translation: self.translation + self.rotation * other.translation,
+            rotation: (self.rotation * other.rotation).normalize(),
+        }
+    }
+
+    pub fn inverse(&self) -> Pose {
+        let inv = self.rotation.conjugate();
+        Pose { translation: -(inv * self.translation), rotation: inv }
+    }
+
+    pub fn transform_point(&self, p: DVec3) -> DVec3 {
+        self.translation + self.rotation * p
+    }
+}
+
+/// URDF roll-pitch-yaw: fixed-axis X, then Y, then Z (R = Rz(yaw) Ry(pitch) Rx(roll)).
+pub fn quat_from_rpy(roll: f64, pitch: f64, yaw: f64) -> DQuat {
+    DQuat::from_rotation_z(yaw) * DQuat::from_rotation_y(pitch) * DQuat::from_rotation_x(roll)
+}
+
+/// Inverse of [`quat_from_rpy`], with pitch in [-π/2, π/2].
+pub fn rpy_from_quat(q: DQuat) -> (f64, f64, f64) {
+    let m = DMat3::from_quat(q);
+    // Column-major: m.col(c)[r] is element (r, c).
+    let r20 = m.x_axis.z;
+    let pitch = (-r20).clamp(-1.0, 1.0).asin();
+    let roll = m.y_axis.z.atan2(m.z_axis.z);
+    let yaw = m.x_axis.y.atan2(m.x_axis.x);
+    (roll, pitch, yaw)
+}
+
+/// Yaw of a rotation: the heading of its forward (x) axis projected on the ground.
+pub fn yaw(q: DQuat) -> f64 {
+    let forward = q * DVec3::X;
+    forward.y.atan2(forward.x)
+}
+
+/// The rotation by the yaw of `q` alone.
+pub fn heading_rotation(q: DQuat) -> DQuat {
+    DQuat::from_rotation_z(yaw(q))
+}
+
+/// The inverse heading rotation: multiply a world vector by it to express it in the heading frame.
+pub fn heading_inverse(q: DQuat) -> DQuat {
+    DQuat::from_rotation_z(-yaw(q))
+}
+
+/// Wraps an angle into (-π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut x = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if x <= -std::f64::consts::PI {
+        x += two_pi;
+    }
+    x
+}
+
+/// The rotation's first two matrix columns (6 numbers), the continuous "tan-norm" representation used in
+/// HOVER's observations.
+pub fn tan_norm(q: DQuat) -> [f64; 6] {
+    let tangent = q * DVec3::X;
+    let normal = q * DVec3::Z;
+    [tangent.x, tangent.y, tangent.z, normal.x, normal.y, normal.z]
+}
+
+/// Angular velocity that takes `from` to `to` in `dt` seconds (world frame).
+pub fn angular_velocity_between(from: DQuat, to: DQuat, dt: f64) -> DVec3 {
+    let mut delta = to * from.conjugate();
+    if delta.w < 0.0 {
+        delta = -delta;
+    }
+    let (axis, angle) = delta.to_axis_angle();
+    if angle.abs() < 1e-12 {
+        DVec3::ZERO
+    } else {
+        axis * (angle / dt)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn rpy_round_trip() {
+        for &(r, p, y) in &[(0.1, -0.4, 2.5), (0.0, 0.0, 0.0), (-1.2, 1.1, -3.0), (0.436, 0.0, 0.0)] {
+            let (r2, p2, y2) = rpy_from_quat(quat_from_rpy(r, p, y));
+            assert!((r - r2).abs() < 1e-9 && (p - p2).abs() < 1e-9 && (y - y2).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn rpy_is_fixed_axis_xyz() {
+        // Roll π/2 takes +y to +z; then yaw π/2 takes +z to +z and +x to +y.
+        let q = quat_from_rpy(FRAC_PI_2, 0.0, FRAC_PI_2);
+        assert!((q * DVec3::Y - DVec3::Z).length() < 1e-12);
+        assert!((q * DVec3::X - DVec3::Y).length() < 1e-12);
+    }
+
+    #[test]
+    fn compose_then_inverse_is_identity() {
+        let a = Pose::new(DVec3::new(1.0, -2.0, 0.5), quat_from_rpy(0.3, -0.2, 1.0));
+        let b = a.compose(&a.inverse());
+        assert!(b.translation.length() < 1e-12);
+        assert!(b.rotation.angle_between(DQuat::IDENTITY) < 1e-9);
+    }
+
+    #[test]
+    fn heading_frame_removes_yaw_only() {
+        let q = quat_from_rpy(0.2, 0.1, 1.3);
+        assert!((yaw(q) - 1.3).abs() < 1e-2);
+        let local = heading_inverse(q) * q;
+        assert!(yaw(local).abs() < 1e-12);
+        // A world vector pointing along the heading maps to +x.
+        let v = heading_rotation(q) * DVec3::X;
+        assert!((heading_inverse(q) * v - DVec3::X).length() < 1e-12);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
+        assert!((wrap_angle(7.0) - (7.0 - std::f64::consts::TAU)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn angular_velocity_of_a_known_rotation() {
+        let w = angular_velocity_between(DQuat::IDENTITY, DQuat::from_rotation_z(0.1), 0.5);
+        assert!((w - DVec3::new(0.0, 0.0, 0.2)).length() < 1e-12);
+    }
+}

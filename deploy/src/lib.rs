@@ -1,0 +1,1 @@
+//! Checkpoint pull and verification, export, and the real-time policy runtime.

@@ -1,0 +1,1 @@
+//! Networks, PPO and DAgger. The only crate that links libtorch.

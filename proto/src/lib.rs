@@ -1,0 +1,1 @@
+//! The HOVER wire protocol. Every message that crosses a process boundary is defined here.

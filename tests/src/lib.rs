@@ -1,0 +1,1 @@
+//! Multi-process integration and fault tests live under tests/.
