@@ -3,3 +3,4 @@
 pub mod kinematics;
 pub mod math;
 pub mod robot;
+pub mod state;
