@@ -35,7 +35,11 @@ pub fn body_poses(model: &RobotModel, root: &Pose, q: &[f64]) -> Vec<Pose> {
 
 /// World positions of the keypoints (in `model.keypoints` order) from body poses.
 pub fn keypoint_positions(model: &RobotModel, poses: &[Pose]) -> Vec<DVec3> {
-    model.keypoints.iter().map(|k| poses[k.body].transform_point(k.offset)).collect()
+    model
+        .keypoints
+        .iter()
+        .map(|k| poses[k.body].transform_point(k.offset))
+        .collect()
 }
 
 /// World rotations of the keypoints (a keypoint turns with its body).
@@ -100,7 +104,11 @@ mod tests {
     fn random_q(model: &RobotModel, seed: u64) -> Vec<f64> {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        model.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()
+        model
+            .joints
+            .iter()
+            .map(|j| rng.random_range(j.lower..=j.upper))
+            .collect()
     }
 
     #[test]
@@ -125,7 +133,11 @@ mod tests {
         let knee = poses[model.body_index("left_knee_link").unwrap()].translation;
         let ankle = poses[model.body_index("left_ankle_link").unwrap()].translation;
         // Positive knee about +y turns the shank's -z towards -x: the ankle goes behind the knee.
-        assert!((ankle - knee - DVec3::new(-0.4, 0.0, 0.0)).length() < 1e-9, "{}", ankle - knee);
+        assert!(
+            (ankle - knee - DVec3::new(-0.4, 0.0, 0.0)).length() < 1e-9,
+            "{}",
+            ankle - knee
+        );
     }
 
     #[test]
@@ -133,7 +145,10 @@ mod tests {
         let model = RobotModel::h1();
         let q0 = random_q(&model, 3);
         let qd: Vec<f64> = (0..19).map(|i| ((i as f64) * 0.37).sin()).collect();
-        let root_twist = Twist { linear: DVec3::new(0.3, -0.2, 0.1), angular: DVec3::new(0.4, 0.1, -0.6) };
+        let root_twist = Twist {
+            linear: DVec3::new(0.3, -0.2, 0.1),
+            angular: DVec3::new(0.4, 0.1, -0.6),
+        };
         let root0 = Pose::new(DVec3::new(0.1, 0.2, 1.0), quat_from_rpy(0.1, -0.2, 0.7));
         let dt = 1e-6;
         let root1 = Pose::new(

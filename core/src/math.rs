@@ -21,14 +21,20 @@ impl Default for Pose {
 }
 
 impl Pose {
-    pub const IDENTITY: Pose = Pose { translation: DVec3::ZERO, rotation: DQuat::IDENTITY };
+    pub const IDENTITY: Pose = Pose {
+        translation: DVec3::ZERO,
+        rotation: DQuat::IDENTITY,
+    };
 
     pub fn new(translation: DVec3, rotation: DQuat) -> Self {
         Self { translation, rotation }
     }
 
     pub fn from_translation(translation: DVec3) -> Self {
-        Self { translation, rotation: DQuat::IDENTITY }
+        Self {
+            translation,
+            rotation: DQuat::IDENTITY,
+        }
     }
 
     /// `self * other`: the pose of a frame given in `self`'s coordinates, expressed where `self` is.
@@ -41,7 +47,10 @@ impl Pose {
 
     pub fn inverse(&self) -> Pose {
         let inv = self.rotation.conjugate();
-        Pose { translation: -(inv * self.translation), rotation: inv }
+        Pose {
+            translation: -(inv * self.translation),
+            rotation: inv,
+        }
     }
 
     pub fn transform_point(&self, p: DVec3) -> DVec3 {

@@ -70,6 +70,11 @@ impl MotionFrame {
     }
 
     pub fn robot_state(&self) -> RobotState {
-        RobotState { root: self.root, root_twist: self.root_twist, q: self.q.clone(), qd: self.qd.clone() }
+        RobotState {
+            root: self.root,
+            root_twist: self.root_twist,
+            q: self.q.clone(),
+            qd: self.qd.clone(),
+        }
     }
 }

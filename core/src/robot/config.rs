@@ -36,7 +36,10 @@ pub struct PdGains {
 
 impl RobotConfig {
     pub fn parse(text: &str, file: &str) -> Result<RobotConfig, RobotError> {
-        toml::from_str(text).map_err(|e| RobotError::Config { file: file.to_string(), message: e.to_string() })
+        toml::from_str(text).map_err(|e| RobotError::Config {
+            file: file.to_string(),
+            message: e.to_string(),
+        })
     }
 }
 

@@ -83,14 +83,22 @@ const H1_URDF: &str = include_str!("../../../assets/robots/h1/h1.urdf");
 impl RobotModel {
     /// The Unitree H1, embedded in the binary.
     pub fn h1() -> RobotModel {
-        Self::from_texts(H1_CONFIG, "assets/robots/h1/h1.toml", H1_URDF, "assets/robots/h1/h1.urdf")
-            .expect("the embedded H1 description is valid (checked by tests)")
+        Self::from_texts(
+            H1_CONFIG,
+            "assets/robots/h1/h1.toml",
+            H1_URDF,
+            "assets/robots/h1/h1.urdf",
+        )
+        .expect("the embedded H1 description is valid (checked by tests)")
     }
 
     /// Loads a robot from its TOML file; the URDF path inside it is relative to that file.
     pub fn from_config_file(path: &Path) -> Result<RobotModel, RobotError> {
         let read = |p: &Path| {
-            std::fs::read_to_string(p).map_err(|source| RobotError::Io { file: p.display().to_string(), source })
+            std::fs::read_to_string(p).map_err(|source| RobotError::Io {
+                file: p.display().to_string(),
+                source,
+            })
         };
         let config_text = read(path)?;
         let config = RobotConfig::parse(&config_text, &path.display().to_string())?;
@@ -108,7 +116,10 @@ impl RobotModel {
 
     /// Builds the model from a parsed URDF and its configuration.
     pub fn build(urdf: &Urdf, config: &RobotConfig, config_file: &str) -> Result<RobotModel, RobotError> {
-        let cfg_err = |message: String| RobotError::Config { file: config_file.to_string(), message };
+        let cfg_err = |message: String| RobotError::Config {
+            file: config_file.to_string(),
+            message,
+        };
         let tree = LinkTree::new(urdf).map_err(cfg_err)?;
 
         // Fold fixed-joint children into their parent; keep a frame for each folded link.
@@ -141,7 +152,11 @@ impl RobotModel {
                         parent: parent.map(|(b, _)| b),
                         joint: None,
                         origin: joint.map(|j| j.origin).unwrap_or(Pose::IDENTITY),
-                        inertial: Inertial { mass: 0.0, center_of_mass: DVec3::ZERO, inertia: DMat3::ZERO },
+                        inertial: Inertial {
+                            mass: 0.0,
+                            center_of_mass: DVec3::ZERO,
+                            inertia: DMat3::ZERO,
+                        },
                         collisions: Vec::new(),
                     };
                     fold_link_into(&mut body, link, &Pose::IDENTITY);
@@ -162,7 +177,14 @@ impl RobotModel {
                 return Err(cfg_err(format!("joints[{index}]: '{name}' is listed twice")));
             }
             let urdf_joint = revolute_of_body[body].expect("found above");
-            let JointKind::Revolute { axis, lower, upper, effort, velocity } = urdf_joint.kind else {
+            let JointKind::Revolute {
+                axis,
+                lower,
+                upper,
+                effort,
+                velocity,
+            } = urdf_joint.kind
+            else {
                 unreachable!("only revolute joints create bodies with a joint")
             };
             bodies[body].joint = Some(index);
@@ -180,12 +202,21 @@ impl RobotModel {
                 lower_body: config.lower_body_joints.contains(name),
             });
         }
-        if let Some(missing) = revolute_of_body.iter().flatten().find(|j| !config.joints.contains(&j.name)) {
-            return Err(cfg_err(format!("the URDF's revolute joint '{}' is not listed in `joints`", missing.name)));
+        if let Some(missing) = revolute_of_body
+            .iter()
+            .flatten()
+            .find(|j| !config.joints.contains(&j.name))
+        {
+            return Err(cfg_err(format!(
+                "the URDF's revolute joint '{}' is not listed in `joints`",
+                missing.name
+            )));
         }
         for name in config.default_pose.keys().chain(&config.lower_body_joints) {
             if !config.joints.contains(name) {
-                return Err(cfg_err(format!("'{name}' is used in the config but is not in `joints`")));
+                return Err(cfg_err(format!(
+                    "'{name}' is used in the config but is not in `joints`"
+                )));
             }
         }
         for j in &joints {
@@ -198,7 +229,10 @@ impl RobotModel {
         }
 
         let frame = |name: &str, field: &str| {
-            frames.get(name).copied().ok_or_else(|| cfg_err(format!("{field}: '{name}' is not a link of the URDF")))
+            frames
+                .get(name)
+                .copied()
+                .ok_or_else(|| cfg_err(format!("{field}: '{name}' is not a link of the URDF")))
         };
         let mut keypoints = Vec::with_capacity(config.keypoints.len());
         for (i, name) in config.keypoints.iter().enumerate() {
@@ -226,7 +260,14 @@ impl RobotModel {
                 Ok(body)
             })
             .collect::<Result<Vec<_>, RobotError>>()?;
-        Ok(RobotModel { name: config.name.clone(), bodies, joints, keypoints, feet, spawn_height: config.spawn_height })
+        Ok(RobotModel {
+            name: config.name.clone(),
+            bodies,
+            joints,
+            keypoints,
+            feet,
+            spawn_height: config.spawn_height,
+        })
     }
 
     pub fn num_joints(&self) -> usize {
@@ -291,15 +332,24 @@ struct LinkTree {
 
 impl LinkTree {
     fn new(urdf: &Urdf) -> Result<LinkTree, String> {
-        let index: HashMap<&str, usize> = urdf.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+        let index: HashMap<&str, usize> = urdf
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
         if index.len() != urdf.links.len() {
             return Err("the URDF has two links with the same name".into());
         }
         let mut parent_joint = vec![None; urdf.links.len()];
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); urdf.links.len()];
         for (ji, j) in urdf.joints.iter().enumerate() {
-            let p = *index.get(j.parent.as_str()).ok_or(format!("joint '{}': unknown parent link '{}'", j.name, j.parent))?;
-            let c = *index.get(j.child.as_str()).ok_or(format!("joint '{}': unknown child link '{}'", j.name, j.child))?;
+            let p = *index
+                .get(j.parent.as_str())
+                .ok_or(format!("joint '{}': unknown parent link '{}'", j.name, j.parent))?;
+            let c = *index
+                .get(j.child.as_str())
+                .ok_or(format!("joint '{}': unknown child link '{}'", j.name, j.child))?;
             if parent_joint[c].replace(ji).is_some() {
                 return Err(format!("link '{}' is the child of two joints", j.child));
             }
@@ -307,7 +357,10 @@ impl LinkTree {
         }
         let roots: Vec<usize> = (0..urdf.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
         let [root] = roots[..] else {
-            return Err(format!("the URDF must have exactly one root link, found {}", roots.len()));
+            return Err(format!(
+                "the URDF must have exactly one root link, found {}",
+                roots.len()
+            ));
         };
         let mut order = Vec::with_capacity(urdf.links.len());
         let mut stack = vec![root];
@@ -325,7 +378,10 @@ impl LinkTree {
 /// Adds a link's mass and collisions to `body`, the link's frame being `offset` in the body's frame.
 fn fold_link_into(body: &mut Body, link: &UrdfLink, offset: &Pose) {
     for c in &link.collisions {
-        body.collisions.push(Collision { origin: offset.compose(&c.origin), shape: c.shape.clone() });
+        body.collisions.push(Collision {
+            origin: offset.compose(&c.origin),
+            shape: c.shape.clone(),
+        });
     }
     let Some(add) = &link.inertial else { return };
     if add.mass <= 0.0 {
@@ -340,7 +396,11 @@ fn fold_link_into(body: &mut Body, link: &UrdfLink, offset: &Pose) {
     let shift = |m: f64, d: DVec3| (DMat3::IDENTITY * d.length_squared() - outer(d, d)) * m;
     let inertia =
         own.inertia + shift(own.mass, own.center_of_mass - com) + add_inertia + shift(add.mass, add_com - com);
-    body.inertial = Inertial { mass, center_of_mass: com, inertia };
+    body.inertial = Inertial {
+        mass,
+        center_of_mass: com,
+        inertia,
+    };
 }
 
 fn outer(a: DVec3, b: DVec3) -> DMat3 {

@@ -25,7 +25,10 @@ fn h1_masses_and_limits_follow_the_model() {
     assert!((model.total_mass() - 51.443).abs() < 0.01, "{}", model.total_mass());
     let knee = &model.joints[model.joint_index("left_knee").unwrap()];
     assert_eq!((knee.lower, knee.upper, knee.effort), (-0.26, 2.05, 300.0));
-    assert_eq!((knee.stiffness, knee.damping, knee.default_position), (200.0, 5.0, 0.79));
+    assert_eq!(
+        (knee.stiffness, knee.damping, knee.default_position),
+        (200.0, 5.0, 0.79)
+    );
     let ankle = &model.joints[model.joint_index("right_ankle").unwrap()];
     assert_eq!((ankle.stiffness, ankle.damping, ankle.effort), (20.0, 4.0, 40.0));
     let elbow = &model.joints[model.joint_index("left_elbow").unwrap()];
@@ -52,34 +55,48 @@ fn parents_precede_children() {
         }
     }
     assert!(model.is_ancestor(0, model.body_index("right_elbow_link").unwrap()));
-    assert!(!model.is_ancestor(model.body_index("torso_link").unwrap(), model.body_index("left_knee_link").unwrap()));
+    assert!(!model.is_ancestor(
+        model.body_index("torso_link").unwrap(),
+        model.body_index("left_knee_link").unwrap()
+    ));
 }
 
 #[test]
 fn unknown_joint_in_config_is_refused_by_name() {
-    let config = CONFIG.replace("\"left_knee\", \"left_ankle\",\n  \"right", "\"left_kneee\", \"left_ankle\",\n  \"right");
-    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf").unwrap_err().to_string();
+    let config = CONFIG.replace(
+        "\"left_knee\", \"left_ankle\",\n  \"right",
+        "\"left_kneee\", \"left_ankle\",\n  \"right",
+    );
+    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("h1.toml") && e.contains("left_kneee"), "{e}");
 }
 
 #[test]
 fn ambiguous_gain_key_is_refused() {
     let config = CONFIG.replace("[pd.stiffness]\n", "[pd.stiffness]\nleft = 1.0\n");
-    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf").unwrap_err().to_string();
+    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("several keys"), "{e}");
 }
 
 #[test]
 fn unknown_config_field_is_refused_with_its_line() {
     let config = format!("spawn_heigth = 1.0\n{CONFIG}");
-    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf").unwrap_err().to_string();
+    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("spawn_heigth") && e.contains("line"), "{e}");
 }
 
 #[test]
 fn default_pose_outside_limits_is_refused() {
     let config = CONFIG.replace("left_knee = 0.79", "left_knee = 3.0");
-    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf").unwrap_err().to_string();
+    let e = RobotModel::from_texts(&config, "h1.toml", URDF, "h1.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("default_pose.left_knee"), "{e}");
 }
 

@@ -9,12 +9,22 @@ use super::RobotError;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Box { half_extents: DVec3 },
+    Box {
+        half_extents: DVec3,
+    },
     /// Along the local z axis; `half_length` excludes the caps.
-    Capsule { radius: f64, half_length: f64 },
+    Capsule {
+        radius: f64,
+        half_length: f64,
+    },
     /// Along the local z axis.
-    Cylinder { radius: f64, half_length: f64 },
-    Sphere { radius: f64 },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -41,7 +51,13 @@ pub struct UrdfLink {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum JointKind {
-    Revolute { axis: DVec3, lower: f64, upper: f64, effort: f64, velocity: f64 },
+    Revolute {
+        axis: DVec3,
+        lower: f64,
+        upper: f64,
+        effort: f64,
+        velocity: f64,
+    },
     Fixed,
 }
 
@@ -70,26 +86,42 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     fn err(&self, node: roxmltree::Node, message: impl Into<String>) -> RobotError {
         let line = self.doc.text_pos_at(node.range().start).row;
-        RobotError::Urdf { file: self.file.to_string(), line, message: message.into() }
+        RobotError::Urdf {
+            file: self.file.to_string(),
+            line,
+            message: message.into(),
+        }
     }
 
     fn attr<'n>(&self, node: roxmltree::Node<'n, 'n>, name: &str) -> Result<&'n str, RobotError> {
         node.attribute(name).ok_or_else(|| {
-            self.err(node, format!("<{}> is missing attribute '{name}'", node.tag_name().name()))
+            self.err(
+                node,
+                format!("<{}> is missing attribute '{name}'", node.tag_name().name()),
+            )
         })
     }
 
     fn number(&self, node: roxmltree::Node, name: &str) -> Result<f64, RobotError> {
         let text = self.attr(node, name)?;
         parse_finite(text).ok_or_else(|| {
-            self.err(node, format!("attribute '{name}' of <{}> is not a finite number: '{text}'", node.tag_name().name()))
+            self.err(
+                node,
+                format!(
+                    "attribute '{name}' of <{}> is not a finite number: '{text}'",
+                    node.tag_name().name()
+                ),
+            )
         })
     }
 
     fn vector(&self, node: roxmltree::Node, name: &str, default: Option<DVec3>) -> Result<DVec3, RobotError> {
         let Some(text) = node.attribute(name) else {
             return default.ok_or_else(|| {
-                self.err(node, format!("<{}> is missing attribute '{name}'", node.tag_name().name()))
+                self.err(
+                    node,
+                    format!("<{}> is missing attribute '{name}'", node.tag_name().name()),
+                )
             });
         };
         let parts: Option<Vec<f64>> = text.split_whitespace().map(parse_finite).collect();
@@ -97,7 +129,10 @@ impl Ctx<'_> {
             Some([x, y, z]) => Ok(DVec3::new(*x, *y, *z)),
             _ => Err(self.err(
                 node,
-                format!("attribute '{name}' of <{}> must be three finite numbers, got '{text}'", node.tag_name().name()),
+                format!(
+                    "attribute '{name}' of <{}> must be three finite numbers, got '{text}'",
+                    node.tag_name().name()
+                ),
             )),
         }
     }
@@ -131,7 +166,8 @@ fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::
 }
 
 fn children<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &'a str) -> impl Iterator<Item = roxmltree::Node<'a, 'i>> + 'a {
-    node.children().filter(move |c| c.is_element() && c.tag_name().name() == tag)
+    node.children()
+        .filter(move |c| c.is_element() && c.tag_name().name() == tag)
 }
 
 /// Parses URDF text; `file` is only used in error messages.
@@ -144,11 +180,18 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Urdf, RobotError> {
     let ctx = Ctx { file, doc: &doc };
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
-        return Err(ctx.err(root, format!("the root element must be <robot>, found <{}>", root.tag_name().name())));
+        return Err(ctx.err(
+            root,
+            format!("the root element must be <robot>, found <{}>", root.tag_name().name()),
+        ));
     }
     let name = root.attribute("name").unwrap_or("robot").to_string();
-    let links = children(root, "link").map(|l| parse_link(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
-    let joints = children(root, "joint").map(|j| parse_joint(&ctx, j)).collect::<Result<Vec<_>, _>>()?;
+    let links = children(root, "link")
+        .map(|l| parse_link(&ctx, l))
+        .collect::<Result<Vec<_>, _>>()?;
+    let joints = children(root, "joint")
+        .map(|j| parse_joint(&ctx, j))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Urdf { name, links, joints })
 }
 
@@ -174,7 +217,11 @@ fn parse_link(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfLink, RobotError> 
             // Express the tensor in the link's axes: R I Rᵀ.
             let r = DMat3::from_quat(origin.rotation);
             let inertia = r * local * r.transpose();
-            Some(Inertial { mass, center_of_mass: origin.translation, inertia })
+            Some(Inertial {
+                mass,
+                center_of_mass: origin.translation,
+                inertia,
+            })
         }
     };
     let collisions = children(node, "collision")
@@ -191,7 +238,9 @@ fn parse_link(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfLink, RobotError> 
                     if size.min_element() <= 0.0 {
                         return Err(ctx.err(shape_node, "box sizes must be positive"));
                     }
-                    Shape::Box { half_extents: size / 2.0 }
+                    Shape::Box {
+                        half_extents: size / 2.0,
+                    }
                 }
                 "capsule" => Shape::Capsule {
                     radius: ctx.positive(shape_node, "radius")?,
@@ -201,7 +250,9 @@ fn parse_link(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfLink, RobotError> 
                     radius: ctx.positive(shape_node, "radius")?,
                     half_length: ctx.positive(shape_node, "length")? / 2.0,
                 },
-                "sphere" => Shape::Sphere { radius: ctx.positive(shape_node, "radius")? },
+                "sphere" => Shape::Sphere {
+                    radius: ctx.positive(shape_node, "radius")?,
+                },
                 other => {
                     return Err(ctx.err(
                         shape_node,
@@ -212,7 +263,11 @@ fn parse_link(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfLink, RobotError> 
             Ok(Collision { origin, shape })
         })
         .collect::<Result<Vec<_>, RobotError>>()?;
-    Ok(UrdfLink { name, inertial, collisions })
+    Ok(UrdfLink {
+        name,
+        inertial,
+        collisions,
+    })
 }
 
 fn parse_joint(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfJoint, RobotError> {
@@ -235,10 +290,14 @@ fn parse_joint(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfJoint, RobotError
             if axis.length() < 1e-9 {
                 return Err(ctx.err(node, format!("joint '{name}' has a zero axis")));
             }
-            let limit = child(node, "limit").ok_or_else(|| ctx.err(node, format!("revolute joint '{name}' has no <limit>")))?;
+            let limit =
+                child(node, "limit").ok_or_else(|| ctx.err(node, format!("revolute joint '{name}' has no <limit>")))?;
             let (lower, upper) = (ctx.number(limit, "lower")?, ctx.number(limit, "upper")?);
             if lower > upper {
-                return Err(ctx.err(limit, format!("joint '{name}': lower limit {lower} is above upper limit {upper}")));
+                return Err(ctx.err(
+                    limit,
+                    format!("joint '{name}': lower limit {lower} is above upper limit {upper}"),
+                ));
             }
             JointKind::Revolute {
                 axis: axis.normalize(),
@@ -249,10 +308,19 @@ fn parse_joint(ctx: &Ctx, node: roxmltree::Node) -> Result<UrdfJoint, RobotError
             }
         }
         other => {
-            return Err(ctx.err(node, format!("joint '{name}' has type '{other}'; only revolute and fixed are supported")))
+            return Err(ctx.err(
+                node,
+                format!("joint '{name}' has type '{other}'; only revolute and fixed are supported"),
+            ))
         }
     };
-    Ok(UrdfJoint { name, parent, child: child_link, origin, kind })
+    Ok(UrdfJoint {
+        name,
+        parent,
+        child: child_link,
+        origin,
+        kind,
+    })
 }
 
 #[cfg(test)]
