@@ -1,0 +1,438 @@
+//! [`RobotSim`]: one environment's rapier world, driven by joint position targets.
+
+use hover_core::kinematics::Twist;
+use hover_core::math::{DVec3, Pose};
+use hover_core::robot::RobotModel;
+use hover_core::state::RobotState;
+use rapier3d::dynamics::MultibodyJoint;
+use rapier3d::prelude::*;
+
+use super::build::{self, BuiltWorld};
+use super::config::{Actuator, PhysicsParams, SimConfig};
+use super::{contacts, convert, SimError};
+
+/// Index of the revolute degree of freedom in a multibody joint's spatial coordinates (rapier's AngX).
+const REVOLUTE_COORD: usize = 3;
+
+/// One environment: the robot on a flat ground, stepped by rapier.
+///
+/// # Actuation
+/// The PD controller is, by default, rapier's `MotorModel::ForceBased` joint motor
+/// ([`Actuator::ImplicitMotor`]): a soft constraint inside the velocity solver whose impulse is boxed to
+/// `effort · dt`, so the applied torque can never exceed the effort limit, and whose damping is implicit
+/// in the end-of-step velocity, so it is stable at any gain. At convergence the constraint applies
+/// `τ = clamp(kp·(q* − q) − (kd + kp·dt)·q̇⁺, ±effort)` (q the position at the start of the step, q̇⁺
+/// the velocity at its end), which is `kp·(q* − q⁺) − kd·q̇⁺`, a backward-Euler PD. Rapier does not report
+/// the impulses of multibody motors, so [`RobotSim::applied_torques`] evaluates that law; a test holds it
+/// to the velocity change the solver produced. The explicit alternative ([`Actuator::ExplicitPd`],
+/// Isaac Lab's explicit actuator) is exact by construction but unstable for the H1's light ankles and
+/// forearms at dt = 5 ms with the RL damping (`kd·dt > 2·I`); see docs/simulation.md.
+pub struct RobotSim {
+    model: RobotModel,
+    config: SimConfig,
+    params: PhysicsParams,
+    world: PhysicsWorld,
+    ground: ColliderHandle,
+    bodies: Vec<RigidBodyHandle>,
+    multibody: MultibodyIndex,
+    links: Vec<usize>,
+    dofs: Vec<usize>,
+    torso: usize,
+    stiffness: Vec<f64>,
+    damping: Vec<f64>,
+    targets: Vec<f64>,
+    torques: Vec<f64>,
+    q_before: Vec<f64>,
+}
+
+impl RobotSim {
+    /// Builds the world with the robot standing in its default pose at its spawn height.
+    pub fn new(model: &RobotModel, config: &SimConfig, params: &PhysicsParams) -> Result<RobotSim, SimError> {
+        config.validate()?;
+        params.validate(model)?;
+        for j in &model.joints {
+            let valid = [j.lower, j.upper, j.effort, j.stiffness, j.damping, j.default_position]
+                .iter()
+                .all(|v| v.is_finite())
+                && j.lower <= j.upper
+                && j.effort >= 0.0;
+            if !valid {
+                return Err(SimError::Model(format!(
+                    "joint '{}' has invalid limits or gains",
+                    j.name
+                )));
+            }
+        }
+        let torso = model.body_index(&config.torso_body).ok_or_else(|| SimError::Config {
+            field: "torso_body",
+            message: format!("'{}' is not a body of robot '{}'", config.torso_body, model.name),
+        })?;
+        let BuiltWorld {
+            world,
+            ground,
+            bodies,
+            multibody,
+            links,
+            dofs,
+        } = build::build_world(model, config, params)?;
+        let n = model.num_joints();
+        let mut sim = RobotSim {
+            model: model.clone(),
+            config: config.clone(),
+            params: params.clone(),
+            world,
+            ground,
+            bodies,
+            multibody,
+            links,
+            dofs,
+            torso,
+            stiffness: vec![0.0; n],
+            damping: vec![0.0; n],
+            targets: model.default_q(),
+            torques: vec![0.0; n],
+            q_before: vec![0.0; n],
+        };
+        sim.update_gains();
+        sim.set_state(&RobotState::default_standing(model))?;
+        Ok(sim)
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    pub fn physics_params(&self) -> &PhysicsParams {
+        &self.params
+    }
+
+    /// Replaces friction, masses, the torso's centre of mass and the PD gain scales.
+    pub fn set_physics_params(&mut self, params: &PhysicsParams) -> Result<(), SimError> {
+        params.validate(&self.model)?;
+        self.params = params.clone();
+        let friction = params.friction as Real;
+        for (_, collider) in self.world.colliders.iter_mut() {
+            collider.set_friction(friction);
+        }
+        for (index, body) in self.model.bodies.iter().enumerate() {
+            let offset = build::com_offset(index, self.torso, params);
+            let mprops = build::mass_properties(body, params.mass_scales[index], offset)?;
+            self.world.bodies[self.bodies[index]].set_additional_mass_properties(mprops, false);
+        }
+        self.update_gains();
+        let state = self.state();
+        self.set_state(&state)
+    }
+
+    /// Puts the robot in `state` at rest contacts: the contact cache is dropped, so a reset world steps
+    /// exactly as a fresh one from the same state.
+    pub fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
+        let n = self.model.num_joints();
+        check_len("state.q", &state.q, n)?;
+        check_len("state.qd", &state.qd, n)?;
+        if !state.is_finite() {
+            return Err(SimError::NotFinite {
+                what: "state",
+                index: first_non_finite(state),
+            });
+        }
+        let root = Pose::new(state.root.translation, state.root.rotation.normalize());
+        self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
+        let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let Some(link) = mb.link_mut(self.links[joint.body]) else {
+                continue;
+            };
+            let data = link.joint.data;
+            link.joint = MultibodyJoint::new(data, false);
+            link.joint.apply_displacement(&[state.q[j] as Real]);
+        }
+        let (bodies, multibody_joints) = (&mut self.world.bodies, &mut self.world.multibody_joints);
+        let mb = multibody_in(multibody_joints, self.multibody);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
+
+        let root_com = convert::dvec3(bodies[self.bodies[0]].mass_properties().world_com);
+        let omega = state.root_twist.angular;
+        let com_velocity = state.root_twist.linear + omega.cross(root_com - root.translation);
+        let mut v = mb.generalized_velocity_mut();
+        v.fill(0.0);
+        for (k, value) in com_velocity.to_array().into_iter().chain(omega.to_array()).enumerate() {
+            v[k] = value as Real;
+        }
+        for (j, &qd) in state.qd.iter().enumerate() {
+            v[self.dofs[j]] = qd as Real;
+        }
+        self.world.narrow_phase = NarrowPhase::new();
+        self.world.broad_phase = BroadPhaseBvh::new();
+        self.world.islands = IslandManager::new();
+        self.torques.fill(0.0);
+        Ok(())
+    }
+
+    /// The generalised state, read back from the multibody.
+    pub fn state(&self) -> RobotState {
+        let mb = self.multibody();
+        let root = self.body_pose(0);
+        let v = mb.generalized_velocity();
+        let com_velocity = DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+        let omega = DVec3::new(v[3] as f64, v[4] as f64, v[5] as f64);
+        let root_com = convert::dvec3(self.world.bodies[self.bodies[0]].mass_properties().world_com);
+        RobotState {
+            root,
+            root_twist: Twist {
+                linear: com_velocity + omega.cross(root.translation - root_com),
+                angular: omega,
+            },
+            q: self.joint_positions(),
+            qd: self.dofs.iter().map(|&d| v[d] as f64).collect(),
+        }
+    }
+
+    /// Joint angles in model order.
+    pub fn joint_positions(&self) -> Vec<f64> {
+        let mb = self.multibody();
+        self.model
+            .joints
+            .iter()
+            .map(|j| {
+                mb.link(self.links[j.body])
+                    .map_or(0.0, |l| l.joint().coords()[REVOLUTE_COORD] as f64)
+            })
+            .collect()
+    }
+
+    /// Sets the PD position targets (model joint order). Targets beyond the joint limits are allowed (the
+    /// limit constraint holds the joint); non-finite targets are refused and the previous ones kept.
+    pub fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
+        check_len("targets", targets, self.model.num_joints())?;
+        if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NotFinite { what: "targets", index });
+        }
+        self.targets.copy_from_slice(targets);
+        self.update_motors();
+        Ok(())
+    }
+
+    pub fn joint_targets(&self) -> &[f64] {
+        &self.targets
+    }
+
+    /// One physics step of `config.dt`.
+    pub fn step(&mut self) {
+        let q = self.joint_positions();
+        self.q_before.copy_from_slice(&q);
+        let velocities_before = self.joint_velocities();
+        if self.config.actuator == Actuator::ExplicitPd {
+            self.apply_explicit_pd(&velocities_before);
+        }
+        self.world.step();
+        if self.config.actuator == Actuator::ImplicitMotor {
+            self.update_implicit_torques();
+        }
+    }
+
+    /// Sets the targets, then runs `config.decimation` physics steps.
+    pub fn step_control(&mut self, targets: &[f64]) -> Result<(), SimError> {
+        self.set_joint_targets(targets)?;
+        for _ in 0..self.config.decimation {
+            self.step();
+        }
+        Ok(())
+    }
+
+    /// The torque each joint's actuator applied during the last physics step (N·m, model joint order);
+    /// always within ±effort.
+    pub fn applied_torques(&self) -> &[f64] {
+        &self.torques
+    }
+
+    /// World pose of every body frame (indexed like `RobotModel::bodies`).
+    pub fn body_poses(&self) -> Vec<Pose> {
+        (0..self.bodies.len()).map(|b| self.body_pose(b)).collect()
+    }
+
+    /// World twist of every body frame's origin.
+    pub fn body_twists(&self) -> Vec<Twist> {
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        (0..self.bodies.len())
+            .map(|b| {
+                let spatial = mb.body_jacobian(self.links[b]) * v;
+                let com_velocity = DVec3::new(spatial[0] as f64, spatial[1] as f64, spatial[2] as f64);
+                let omega = DVec3::new(spatial[3] as f64, spatial[4] as f64, spatial[5] as f64);
+                let rb = &self.world.bodies[self.bodies[b]];
+                let com = convert::dvec3(rb.mass_properties().world_com);
+                let origin = convert::dvec3(rb.position().translation);
+                Twist {
+                    linear: com_velocity + omega.cross(origin - com),
+                    angular: omega,
+                }
+            })
+            .collect()
+    }
+
+    /// The ground's contact force on each foot during the last physics step (N, world frame), in
+    /// `RobotModel::feet` order.
+    pub fn foot_contact_forces(&self) -> Vec<DVec3> {
+        let mut per_body = vec![DVec3::ZERO; self.bodies.len()];
+        contacts::accumulate_ground_forces(
+            &self.world.narrow_phase,
+            &self.world.colliders,
+            self.ground,
+            self.config.dt,
+            &mut per_body,
+        );
+        self.model.feet.iter().map(|&f| per_body[f]).collect()
+    }
+
+    /// Bodies other than the feet that touch the ground (sorted, without repeats).
+    pub fn non_foot_ground_contacts(&self) -> Vec<usize> {
+        let mut touching = Vec::new();
+        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
+            if !self.model.feet.contains(&b) && !touching.contains(&b) {
+                touching.push(b);
+            }
+        });
+        touching.sort_unstable();
+        touching
+    }
+
+    /// True when a body other than a foot touches the ground.
+    pub fn non_foot_ground_contact(&self) -> bool {
+        let mut any = false;
+        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
+            any |= !self.model.feet.contains(&b);
+        });
+        any
+    }
+
+    /// A push: adds `dv` (m/s, world) to the velocity of the whole robot.
+    pub fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
+        if !dv.is_finite() {
+            return Err(SimError::NotFinite { what: "push", index: 0 });
+        }
+        let mb = self.multibody_mut();
+        let mut v = mb.generalized_velocity_mut();
+        for (k, d) in dv.to_array().into_iter().enumerate() {
+            v[k] += d as Real;
+        }
+        Ok(())
+    }
+
+    fn body_pose(&self, body: usize) -> Pose {
+        let mb = self.multibody();
+        mb.link(self.links[body])
+            .map_or(Pose::IDENTITY, |l| convert::dpose(l.local_to_world()))
+    }
+
+    fn joint_velocities(&self) -> Vec<f64> {
+        let v = self.multibody().generalized_velocity();
+        self.dofs.iter().map(|&d| v[d] as f64).collect()
+    }
+
+    fn multibody(&self) -> &Multibody {
+        &self.world.multibody_joints[self.multibody]
+    }
+
+    fn multibody_mut(&mut self) -> &mut Multibody {
+        multibody_in(&mut self.world.multibody_joints, self.multibody)
+    }
+
+    fn update_gains(&mut self) {
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            self.stiffness[j] = joint.stiffness * self.params.stiffness_scales[j];
+            self.damping[j] = joint.damping * self.params.damping_scales[j];
+        }
+        self.update_motors();
+    }
+
+    /// Writes targets and gains into the joint motors (disabled under the explicit actuator).
+    fn update_motors(&mut self) {
+        let implicit = self.config.actuator == Actuator::ImplicitMotor;
+        let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let Some(link) = mb.link_mut(self.links[joint.body]) else {
+                continue;
+            };
+            let (kp, kd, max_force) = if implicit {
+                (self.stiffness[j], self.damping[j], joint.effort)
+            } else {
+                (0.0, 0.0, 0.0)
+            };
+            link.joint
+                .data
+                .set_motor_position(JointAxis::AngX, self.targets[j] as Real, kp as Real, kd as Real)
+                .set_motor_max_force(JointAxis::AngX, max_force as Real);
+        }
+    }
+
+    /// The law the force-based motor converges to, from the step's start position and end velocity.
+    fn update_implicit_torques(&mut self) {
+        let v = self.joint_velocities();
+        let dt = self.config.dt;
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let (kp, kd) = (self.stiffness[j], self.damping[j]);
+            let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * v[j];
+            self.torques[j] = tau.clamp(-joint.effort, joint.effort);
+        }
+    }
+
+    /// Explicit PD from the step's start state, applied as a couple on each joint's child and parent.
+    fn apply_explicit_pd(&mut self, qd: &[f64]) {
+        for &handle in &self.bodies {
+            self.world.bodies[handle].reset_torques(false);
+        }
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let tau = self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * qd[j];
+            let tau = tau.clamp(-joint.effort, joint.effort);
+            self.torques[j] = tau;
+            let child = joint.body;
+            let Some(parent) = self.model.bodies[child].parent else {
+                continue;
+            };
+            let axis = self.body_pose(child).rotation * joint.axis;
+            let torque = convert::vector(axis * tau);
+            self.world.bodies[self.bodies[child]].add_torque(torque, false);
+            self.world.bodies[self.bodies[parent]].add_torque(-torque, false);
+        }
+    }
+}
+
+fn multibody_in(joints: &mut MultibodyJointSet, index: MultibodyIndex) -> &mut Multibody {
+    joints
+        .get_multibody_mut(index)
+        .expect("the robot's multibody lives as long as its world")
+}
+
+fn check_len(what: &'static str, values: &[f64], expected: usize) -> Result<(), SimError> {
+    if values.len() == expected {
+        Ok(())
+    } else {
+        Err(SimError::Length {
+            what,
+            expected,
+            got: values.len(),
+        })
+    }
+}
+
+fn first_non_finite(state: &RobotState) -> usize {
+    let root = [
+        state.root.translation.to_array(),
+        state.root_twist.linear.to_array(),
+        state.root_twist.angular.to_array(),
+    ];
+    let rot = state.root.rotation.to_array();
+    root.iter()
+        .flatten()
+        .chain(rot.iter())
+        .chain(&state.q)
+        .chain(&state.qd)
+        .position(|v| !v.is_finite())
+        .unwrap_or(0)
+}
