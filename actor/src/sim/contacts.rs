@@ -21,11 +21,12 @@ pub fn accumulate_ground_forces(
         let mut impulse = Vector::ZERO;
         for manifold in pair.solver_manifolds() {
             for point in &manifold.points {
-                impulse += manifold.data.normal * point.data.impulse + point.data.warmstart_tangent_world;
+                impulse += manifold.data.normal * point.data.impulse - point.data.warmstart_tangent_world;
             }
         }
-        // Rapier's impulses act on the first collider of the pair, the normal pointing from it to the
-        // second: the robot's share has the opposite sign when it is the first.
+        // The normal points from the pair's first collider to its second, and the friction impulse is
+        // stored with the opposite sign (checked against the momentum change by a test): the sum is the
+        // impulse on the second collider.
         let on_robot = if pair.collider1 == ground { impulse } else { -impulse };
         if let Some(f) = forces.get_mut(body) {
             *f += convert::dvec3(on_robot) / dt;

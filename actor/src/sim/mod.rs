@@ -16,3 +16,6 @@ mod robot_sim;
 pub use config::{Actuator, PhysicsParams, SimConfig};
 pub use error::SimError;
 pub use robot_sim::RobotSim;
+
+#[cfg(test)]
+mod tests;

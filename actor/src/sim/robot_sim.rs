@@ -36,7 +36,7 @@ pub struct RobotSim {
     bodies: Vec<RigidBodyHandle>,
     multibody: MultibodyIndex,
     links: Vec<usize>,
-    dofs: Vec<usize>,
+    pub(super) dofs: Vec<usize>,
     torso: usize,
     stiffness: Vec<f64>,
     damping: Vec<f64>,
@@ -128,8 +128,22 @@ impl RobotSim {
         self.set_state(&state)
     }
 
-    /// Puts the robot in `state` at rest contacts: the contact cache is dropped, so a reset world steps
-    /// exactly as a fresh one from the same state.
+    /// Rebuilds the world and puts the robot in `state`: no contact cache survives, so a reset simulator
+    /// steps exactly as a fresh one from the same state (the targets are kept).
+    pub fn reset(&mut self, state: &RobotState) -> Result<(), SimError> {
+        let built = build::build_world(&self.model, &self.config, &self.params)?;
+        self.world = built.world;
+        self.ground = built.ground;
+        self.bodies = built.bodies;
+        self.multibody = built.multibody;
+        self.links = built.links;
+        self.dofs = built.dofs;
+        self.update_motors();
+        self.set_state(state)
+    }
+
+    /// Puts the robot in `state`. The contacts' warm-start impulses of the previous state are kept (use
+    /// [`RobotSim::reset`] for a bit-exact fresh start).
     pub fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
         let n = self.model.num_joints();
         check_len("state.q", &state.q, n)?;
@@ -167,9 +181,6 @@ impl RobotSim {
         for (j, &qd) in state.qd.iter().enumerate() {
             v[self.dofs[j]] = qd as Real;
         }
-        self.world.narrow_phase = NarrowPhase::new();
-        self.world.broad_phase = BroadPhaseBvh::new();
-        self.world.islands = IslandManager::new();
         self.torques.fill(0.0);
         Ok(())
     }
@@ -335,7 +346,7 @@ impl RobotSim {
         self.dofs.iter().map(|&d| v[d] as f64).collect()
     }
 
-    fn multibody(&self) -> &Multibody {
+    pub(super) fn multibody(&self) -> &Multibody {
         &self.world.multibody_joints[self.multibody]
     }
 
