@@ -115,7 +115,7 @@ mod tests {
     fn zero_pose_matches_hand_computed_offsets() {
         let model = RobotModel::h1();
         let root = Pose::from_translation(DVec3::new(0.0, 0.0, 1.0));
-        let poses = body_poses(&model, &root, &vec![0.0; 19]);
+        let poses = body_poses(&model, &root, &[0.0; 19]);
         let ankle = poses[model.body_index("left_ankle_link").unwrap()].translation;
         // pelvis → hip yaw (0, .0875, -.1742) → roll (.039468, 0, 0) → pitch (0, .11536, 0) → knee -.4 → ankle -.4
         let expected = DVec3::new(0.039468, 0.0875 + 0.11536, 1.0 - 0.1742 - 0.8);

@@ -1,6 +1,12 @@
 //! The HOVER domain, shared by every process: no physics engine, no libtorch, no I/O in hot paths.
 
+pub mod command;
 pub mod kinematics;
 pub mod math;
+pub mod obs;
+pub mod randomization;
+pub mod reward;
 pub mod robot;
 pub mod state;
+pub mod termination;
+pub mod validation;

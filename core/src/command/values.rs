@@ -1,0 +1,90 @@
+//! The command vector: what the reference motion asks of the robot, expressed relative to the robot.
+//!
+//! Conventions (those of the official HOVER student observation):
+//! - keypoint: reference keypoint world position minus the robot's root position, rotated into the
+//!   robot's heading frame (the world turned by the robot root's yaw);
+//! - joint: reference joint angle minus the robot's joint angle (the student also sees its own angles,
+//!   so this carries the same information as the absolute target while staying centred on zero);
+//! - root: reference root linear velocity in the reference root frame, reference roll and pitch, the yaw
+//!   of the reference root minus the robot's (wrapped), and the reference root height.
+
+use crate::math::{heading_inverse, rpy_from_quat, wrap_angle, Pose};
+use crate::state::MotionFrame;
+use crate::validation::{check_len, ValidationError};
+
+use super::layout::CommandLayout;
+use super::mask::CommandMask;
+
+/// What the command depends on: the robot's root and joint angles, and the reference frame.
+#[derive(Clone, Copy, Debug)]
+pub struct CommandInput<'a> {
+    pub robot_root: &'a Pose,
+    pub robot_q: &'a [f64],
+    pub reference: &'a MotionFrame,
+}
+
+/// Writes the full (unmasked) command into `out` (length `layout.value_len()`).
+pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f32]) -> Result<(), ValidationError> {
+    check_len("command output", layout.value_len(), out.len())?;
+    check_len("robot_q", layout.num_joints, input.robot_q.len())?;
+    let reference = input.reference;
+    check_len("reference.q", layout.num_joints, reference.q.len())?;
+    check_len(
+        "reference.keypoint_positions",
+        layout.num_keypoints,
+        reference.keypoint_positions.len(),
+    )?;
+
+    let root = input.robot_root;
+    let heading_inv = heading_inverse(root.rotation);
+    let keypoints = &mut out[layout.keypoint_values()];
+    for (dst, p) in keypoints.chunks_exact_mut(3).zip(&reference.keypoint_positions) {
+        let local = heading_inv * (*p - root.translation);
+        dst.copy_from_slice(&[local.x as f32, local.y as f32, local.z as f32]);
+    }
+    for (dst, (r, q)) in out[layout.joint_values()]
+        .iter_mut()
+        .zip(reference.q.iter().zip(input.robot_q))
+    {
+        *dst = (r - q) as f32;
+    }
+    let velocity = reference.root.rotation.conjugate() * reference.root_twist.linear;
+    let (roll, pitch, reference_yaw) = rpy_from_quat(reference.root.rotation);
+    let (_, _, robot_yaw) = rpy_from_quat(root.rotation);
+    let root_terms = [
+        velocity.x,
+        velocity.y,
+        velocity.z,
+        roll,
+        pitch,
+        wrap_angle(reference_yaw - robot_yaw),
+        reference.root.translation.z,
+    ];
+    for (dst, v) in out[layout.root_values()].iter_mut().zip(root_terms) {
+        *dst = v as f32;
+    }
+    Ok(())
+}
+
+/// Zeroes the values of every masked-off element of a command vector.
+pub fn apply_mask(layout: &CommandLayout, mask: &CommandMask, command: &mut [f32]) -> Result<(), ValidationError> {
+    check_len("command", layout.value_len(), command.len())?;
+    check_len("mask", layout.num_elements(), mask.len())?;
+    for (element, on) in layout.elements.iter().zip(mask.bits()) {
+        if !on {
+            command[element.value_start..element.value_start + element.value_len].fill(0.0);
+        }
+    }
+    Ok(())
+}
+
+/// Writes the masked command: [`write_command`] then [`apply_mask`].
+pub fn write_masked_command(
+    layout: &CommandLayout,
+    input: &CommandInput,
+    mask: &CommandMask,
+    out: &mut [f32],
+) -> Result<(), ValidationError> {
+    write_command(layout, input, out)?;
+    apply_mask(layout, mask, out)
+}

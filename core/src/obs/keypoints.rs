@@ -1,0 +1,68 @@
+//! World-frame positions, rotations and velocities of the tracked keypoints, for the robot or a reference.
+
+use crate::kinematics;
+use crate::math::{DQuat, DVec3};
+use crate::robot::RobotModel;
+use crate::state::{MotionFrame, RobotState};
+use crate::validation::{check_len, ValidationError};
+
+/// Owned keypoint states, in `RobotModel::keypoints` order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KeypointStates {
+    pub positions: Vec<DVec3>,
+    pub rotations: Vec<DQuat>,
+    pub linear_velocities: Vec<DVec3>,
+    pub angular_velocities: Vec<DVec3>,
+}
+
+impl KeypointStates {
+    /// By forward kinematics of a robot state.
+    pub fn from_state(model: &RobotModel, state: &RobotState) -> KeypointStates {
+        let poses = kinematics::body_poses(model, &state.root, &state.q);
+        let twists = kinematics::body_twists(model, &poses, state.root_twist, &state.qd);
+        KeypointStates {
+            positions: kinematics::keypoint_positions(model, &poses),
+            rotations: kinematics::keypoint_rotations(model, &poses),
+            linear_velocities: kinematics::keypoint_velocities(model, &poses, &twists),
+            angular_velocities: model.keypoints.iter().map(|k| twists[k.body].angular).collect(),
+        }
+    }
+
+    pub fn view(&self) -> KeypointView<'_> {
+        KeypointView {
+            positions: &self.positions,
+            rotations: &self.rotations,
+            linear_velocities: &self.linear_velocities,
+            angular_velocities: &self.angular_velocities,
+        }
+    }
+}
+
+/// Borrowed keypoint states.
+#[derive(Clone, Copy, Debug)]
+pub struct KeypointView<'a> {
+    pub positions: &'a [DVec3],
+    pub rotations: &'a [DQuat],
+    pub linear_velocities: &'a [DVec3],
+    pub angular_velocities: &'a [DVec3],
+}
+
+impl<'a> KeypointView<'a> {
+    /// The reference keypoints of a motion frame.
+    pub fn of_reference(frame: &'a MotionFrame) -> KeypointView<'a> {
+        KeypointView {
+            positions: &frame.keypoint_positions,
+            rotations: &frame.keypoint_rotations,
+            linear_velocities: &frame.keypoint_velocities,
+            angular_velocities: &frame.keypoint_angular_velocities,
+        }
+    }
+
+    /// Checks that every array holds `n` keypoints; `what` names the input in the error.
+    pub fn check(&self, what: &str, n: usize) -> Result<(), ValidationError> {
+        check_len(&format!("{what}.positions"), n, self.positions.len())?;
+        check_len(&format!("{what}.rotations"), n, self.rotations.len())?;
+        check_len(&format!("{what}.linear_velocities"), n, self.linear_velocities.len())?;
+        check_len(&format!("{what}.angular_velocities"), n, self.angular_velocities.len())
+    }
+}

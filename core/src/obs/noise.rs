@@ -1,0 +1,61 @@
+//! Observation noise: uniform noise of a configured amplitude on named slices of a layout.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use rand::Rng;
+
+use crate::validation::{check_len, check_non_negative, ValidationError};
+
+use super::layout::ObsLayout;
+
+/// Per-slice noise amplitudes resolved against one layout; `x += scale · U(−1, 1)` entry by entry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObsNoise {
+    len: usize,
+    ranges: Vec<(Range<usize>, f32)>,
+}
+
+impl ObsNoise {
+    /// No noise on any slice.
+    pub fn none(layout: &ObsLayout) -> ObsNoise {
+        ObsNoise {
+            len: layout.len(),
+            ranges: Vec::new(),
+        }
+    }
+
+    /// `scales` maps slice names of `layout` to amplitudes; names the layout lacks are an error.
+    pub fn new(layout: &ObsLayout, scales: &BTreeMap<String, f64>) -> Result<ObsNoise, ValidationError> {
+        let mut ranges = Vec::new();
+        for (name, &scale) in scales {
+            let field = format!("observation_noise.scales.{name}");
+            check_non_negative(&field, scale)?;
+            let range = layout.range(name).ok_or_else(|| {
+                ValidationError::invalid(&field, format!("layout '{}' has no slice '{name}'", layout.name))
+            })?;
+            if scale > 0.0 {
+                ranges.push((range, scale as f32));
+            }
+        }
+        Ok(ObsNoise {
+            len: layout.len(),
+            ranges,
+        })
+    }
+
+    pub fn is_none(&self) -> bool {
+        self.ranges.is_empty()
+    }
+
+    /// Adds the noise to an observation of the layout.
+    pub fn apply<R: Rng + ?Sized>(&self, obs: &mut [f32], rng: &mut R) -> Result<(), ValidationError> {
+        check_len("noisy observation", self.len, obs.len())?;
+        for (range, scale) in &self.ranges {
+            for x in &mut obs[range.clone()] {
+                *x += scale * rng.random_range(-1.0f32..=1.0);
+            }
+        }
+        Ok(())
+    }
+}

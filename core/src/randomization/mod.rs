@@ -1,0 +1,173 @@
+//! Domain randomisation: per-episode physical parameters drawn from a seeded RNG, recorded as a plain
+//! struct that the environment applies and the critic observes.
+
+mod config;
+
+pub use config::{DelayConfig, ObservationNoiseConfig, PushConfig, RandomizationConfig, Ranged};
+
+use std::collections::BTreeMap;
+
+use rand::Rng;
+
+use crate::math::DVec3;
+use crate::robot::RobotModel;
+use crate::validation::ValidationError;
+
+/// One episode's draw. Identity values: scales 1, offsets 0, no delay, no noise, no pushes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRandomization {
+    /// Multiplier on the nominal ground friction.
+    pub friction_scale: f64,
+    /// Mass multiplier per body, in `RobotModel::bodies` order.
+    pub mass_scales: Vec<f64>,
+    /// The body whose centre of mass is offset, and the offset (body frame, metres).
+    pub torso_body: usize,
+    pub torso_com_offset: DVec3,
+    /// Stiffness and damping multipliers per joint.
+    pub kp_scales: Vec<f64>,
+    pub kd_scales: Vec<f64>,
+    /// Physics steps between a policy action and its first effect.
+    pub control_delay_steps: u32,
+    /// Torque noise amplitude as a fraction of each joint's effort limit.
+    pub torque_noise_scale: f64,
+    /// Seconds between pushes; `None` when pushes are off.
+    pub push_interval_s: Option<f64>,
+    /// Largest horizontal velocity change per axis of a push (m/s).
+    pub push_max_velocity: f64,
+    /// Observation noise amplitudes by slice name (empty when off); resolve with [`crate::obs::ObsNoise`].
+    pub observation_noise: BTreeMap<String, f64>,
+}
+
+impl EpisodeRandomization {
+    /// The nominal robot.
+    pub fn identity(model: &RobotModel) -> EpisodeRandomization {
+        EpisodeRandomization {
+            friction_scale: 1.0,
+            mass_scales: vec![1.0; model.bodies.len()],
+            torso_body: 0,
+            torso_com_offset: DVec3::ZERO,
+            kp_scales: vec![1.0; model.num_joints()],
+            kd_scales: vec![1.0; model.num_joints()],
+            control_delay_steps: 0,
+            torque_noise_scale: 0.0,
+            push_interval_s: None,
+            push_max_velocity: 0.0,
+            observation_noise: BTreeMap::new(),
+        }
+    }
+
+    /// A push's velocity change: `U(−max, max)` on x and y, none on z.
+    pub fn sample_push<R: Rng + ?Sized>(&self, rng: &mut R) -> DVec3 {
+        let m = self.push_max_velocity;
+        if m <= 0.0 {
+            return DVec3::ZERO;
+        }
+        DVec3::new(rng.random_range(-m..=m), rng.random_range(-m..=m), 0.0)
+    }
+
+    /// Per-joint torque noise for one physics step: `U(−1, 1) · scale · effort`.
+    pub fn sample_torque_noise<R: Rng + ?Sized>(&self, model: &RobotModel, rng: &mut R, out: &mut [f64]) {
+        for (dst, j) in out.iter_mut().zip(&model.joints) {
+            *dst = if self.torque_noise_scale > 0.0 {
+                rng.random_range(-1.0..=1.0) * self.torque_noise_scale * j.effort
+            } else {
+                0.0
+            };
+        }
+    }
+}
+
+/// A randomisation config checked and resolved against a robot model.
+#[derive(Clone, Debug)]
+pub struct EpisodeRandomizer {
+    config: RandomizationConfig,
+    mass_bodies: Vec<usize>,
+    torso_body: usize,
+    num_bodies: usize,
+    num_joints: usize,
+}
+
+impl EpisodeRandomizer {
+    pub fn new(config: &RandomizationConfig, model: &RobotModel) -> Result<EpisodeRandomizer, ValidationError> {
+        config.validate()?;
+        let body = |name: &str, field: &str| {
+            model
+                .body_index(name)
+                .ok_or_else(|| ValidationError::invalid(field, format!("'{name}' is not a body of {}", model.name)))
+        };
+        let mass_bodies = if config.mass_bodies.is_empty() {
+            (0..model.bodies.len()).collect()
+        } else {
+            config
+                .mass_bodies
+                .iter()
+                .enumerate()
+                .map(|(i, n)| body(n, &format!("randomization.mass_bodies[{i}]")))
+                .collect::<Result<_, _>>()?
+        };
+        Ok(EpisodeRandomizer {
+            config: config.clone(),
+            mass_bodies,
+            torso_body: body(&config.torso_body, "randomization.torso_body")?,
+            num_bodies: model.bodies.len(),
+            num_joints: model.num_joints(),
+        })
+    }
+
+    pub fn config(&self) -> &RandomizationConfig {
+        &self.config
+    }
+
+    /// Draws one episode's parameters.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> EpisodeRandomization {
+        let c = &self.config;
+        let draw = |r: &Ranged, rng: &mut R, identity: f64| if r.enabled { r.range.sample(rng) } else { identity };
+        let friction_scale = draw(&c.friction, rng, 1.0);
+        let mut mass_scales = vec![1.0; self.num_bodies];
+        for &b in &self.mass_bodies {
+            mass_scales[b] = draw(&c.link_mass, rng, 1.0);
+        }
+        let torso_com_offset = DVec3::new(
+            draw(&c.torso_com, rng, 0.0),
+            draw(&c.torso_com, rng, 0.0),
+            draw(&c.torso_com, rng, 0.0),
+        );
+        let kp_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
+        let kd_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
+        let control_delay_steps = if c.control_delay.enabled {
+            rng.random_range(c.control_delay.min_steps..=c.control_delay.max_steps)
+        } else {
+            0
+        };
+        let torque_noise_scale = draw(&c.torque_noise, rng, 0.0);
+        EpisodeRandomization {
+            friction_scale,
+            mass_scales,
+            torso_body: self.torso_body,
+            torso_com_offset,
+            kp_scales,
+            kd_scales,
+            control_delay_steps,
+            torque_noise_scale,
+            push_interval_s: c.push.enabled.then_some(c.push.interval_s),
+            push_max_velocity: if c.push.enabled { c.push.max_velocity } else { 0.0 },
+            observation_noise: if c.observation_noise.enabled {
+                c.observation_noise.scales.clone()
+            } else {
+                BTreeMap::new()
+            },
+        }
+    }
+}
+
+/// Checks `config` against `model` and draws one episode (convenience over [`EpisodeRandomizer`]).
+pub fn sample_episode<R: Rng + ?Sized>(
+    config: &RandomizationConfig,
+    model: &RobotModel,
+    rng: &mut R,
+) -> Result<EpisodeRandomization, ValidationError> {
+    Ok(EpisodeRandomizer::new(config, model)?.sample(rng))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,359 @@
+//! Evaluation of every reward term from explicit inputs, and their weighted sum.
+
+use crate::math::{DQuat, DVec3};
+use crate::obs::{projected_gravity, KeypointView};
+use crate::robot::RobotModel;
+use crate::state::{MotionFrame, RobotState};
+use crate::validation::{check_len, check_positive, ValidationError};
+
+use super::config::RewardConfig;
+use super::feet::{FootEvent, FootState};
+use super::terms::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
+
+/// Everything one policy step's reward depends on.
+#[derive(Clone, Copy, Debug)]
+pub struct RewardInput<'a> {
+    pub robot: &'a RobotState,
+    /// Joint velocities at the previous policy step (for the acceleration term).
+    pub previous_qd: &'a [f64],
+    pub robot_keypoints: KeypointView<'a>,
+    pub reference: &'a MotionFrame,
+    /// Torques applied over the step (N·m), in joint order.
+    pub torques: &'a [f64],
+    pub action: &'a [f32],
+    pub previous_action: &'a [f32],
+    /// Per foot, in `RobotModel::feet` order.
+    pub feet: &'a [FootState],
+    /// From [`super::FeetTracker::update`] for this step.
+    pub foot_events: &'a [FootEvent],
+    /// The episode failed at this step ([`crate::termination::EpisodeEnd::failed`]): as in the official
+    /// code, neither the time limit nor the reference motion's end is penalised.
+    pub terminated: bool,
+    /// Policy step (s).
+    pub dt: f64,
+}
+
+/// Every term's raw value and its contribution to the reward, and the total.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RewardBreakdown {
+    /// The unweighted term, by [`RewardTerm::index`].
+    pub raw: [f64; NUM_REWARD_TERMS],
+    /// `weight · raw · (penalty scale for penalty and regularisation terms) · (dt if scaled by dt)`.
+    pub weighted: [f64; NUM_REWARD_TERMS],
+    pub total: f64,
+}
+
+impl RewardBreakdown {
+    pub fn raw(&self, term: RewardTerm) -> f64 {
+        self.raw[term.index()]
+    }
+
+    pub fn weighted(&self, term: RewardTerm) -> f64 {
+        self.weighted[term.index()]
+    }
+
+    /// (name, weighted value) pairs, for logging.
+    pub fn named(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        RewardTerm::ALL.iter().map(|t| (t.name(), self.weighted[t.index()]))
+    }
+}
+
+/// A reward configuration resolved against a robot model.
+#[derive(Clone, Debug)]
+pub struct RewardFunction {
+    config: RewardConfig,
+    torque_limits: Vec<f64>,
+    velocity_limits: Vec<f64>,
+    position_limits: Vec<(f64, f64)>,
+    lower_joints: Vec<bool>,
+    lower_keypoints: Vec<bool>,
+    vr_keypoints: Vec<usize>,
+    num_feet: usize,
+}
+
+impl RewardFunction {
+    pub fn new(config: &RewardConfig, model: &RobotModel) -> Result<RewardFunction, ValidationError> {
+        config.validate()?;
+        let l = &config.limits;
+        let vr_keypoints = config
+            .vr_keypoints
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                model.keypoint_index(name).ok_or_else(|| {
+                    ValidationError::invalid(format!("reward.vr_keypoints[{i}]"), format!("no keypoint '{name}'"))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(RewardFunction {
+            config: config.clone(),
+            torque_limits: model.joints.iter().map(|j| j.effort * l.torque_limit_scale).collect(),
+            velocity_limits: model
+                .joints
+                .iter()
+                .map(|j| j.velocity * l.velocity_limit_scale)
+                .collect(),
+            position_limits: model
+                .joints
+                .iter()
+                .map(|j| {
+                    let centre = 0.5 * (j.lower + j.upper);
+                    let half = 0.5 * (j.upper - j.lower) * l.position_limit_scale;
+                    (centre - half, centre + half)
+                })
+                .collect(),
+            lower_joints: model.joints.iter().map(|j| j.lower_body).collect(),
+            lower_keypoints: model.keypoints.iter().map(|k| k.lower_body).collect(),
+            vr_keypoints,
+            num_feet: model.feet.len(),
+        })
+    }
+
+    pub fn config(&self) -> &RewardConfig {
+        &self.config
+    }
+
+    /// Evaluates every term and the weighted sum with the given penalty scale (see
+    /// [`super::PenaltyCurriculum`]; 1 for none).
+    pub fn compute(&self, input: &RewardInput, penalty_scale: f64) -> Result<RewardBreakdown, ValidationError> {
+        self.check(input)?;
+        let raw = self.raw_terms(input);
+        let mut weighted = [0.0; NUM_REWARD_TERMS];
+        let dt_factor = if self.config.scale_by_dt { input.dt } else { 1.0 };
+        for term in RewardTerm::ALL {
+            let group_scale = match term.group() {
+                RewardGroup::Task => 1.0,
+                RewardGroup::Penalty | RewardGroup::Regularization => penalty_scale,
+            };
+            weighted[term.index()] = self.config.weights.get(term) * raw[term.index()] * group_scale * dt_factor;
+        }
+        Ok(RewardBreakdown {
+            raw,
+            weighted,
+            total: weighted.iter().sum(),
+        })
+    }
+
+    fn check(&self, input: &RewardInput) -> Result<(), ValidationError> {
+        let nj = self.torque_limits.len();
+        let nk = self.lower_keypoints.len();
+        check_len("robot.q", nj, input.robot.q.len())?;
+        check_len("robot.qd", nj, input.robot.qd.len())?;
+        check_len("previous_qd", nj, input.previous_qd.len())?;
+        check_len("reference.q", nj, input.reference.q.len())?;
+        check_len("reference.qd", nj, input.reference.qd.len())?;
+        check_len("torques", nj, input.torques.len())?;
+        check_len("action", nj, input.action.len())?;
+        check_len("previous_action", nj, input.previous_action.len())?;
+        check_len("feet", self.num_feet, input.feet.len())?;
+        check_len("foot_events", self.num_feet, input.foot_events.len())?;
+        input.robot_keypoints.check("robot_keypoints", nk)?;
+        KeypointView::of_reference(input.reference).check("reference", nk)?;
+        check_positive("dt", input.dt)
+    }
+
+    fn raw_terms(&self, input: &RewardInput) -> [f64; NUM_REWARD_TERMS] {
+        let l = &self.config.limits;
+        let s = &self.config.sigmas;
+        let robot = input.robot;
+        let reference = input.reference;
+        let mut raw = [0.0; NUM_REWARD_TERMS];
+        let mut set = |term: RewardTerm, value: f64| raw[term.index()] = value;
+
+        set(
+            RewardTerm::TorqueLimits,
+            input
+                .torques
+                .iter()
+                .zip(&self.torque_limits)
+                .map(|(t, lim)| (t.abs() - lim).max(0.0))
+                .sum(),
+        );
+        set(
+            RewardTerm::DofPositionLimits,
+            robot
+                .q
+                .iter()
+                .zip(&self.position_limits)
+                .map(|(q, (lo, hi))| (lo - q).max(0.0) + (q - hi).max(0.0))
+                .sum(),
+        );
+        set(
+            RewardTerm::DofVelocityLimits,
+            robot
+                .qd
+                .iter()
+                .zip(&self.velocity_limits)
+                .map(|(v, lim)| (v.abs() - lim).clamp(0.0, 1.0))
+                .sum(),
+        );
+        set(RewardTerm::Termination, if input.terminated { 1.0 } else { 0.0 });
+
+        set(
+            RewardTerm::DofAcceleration,
+            robot
+                .qd
+                .iter()
+                .zip(input.previous_qd)
+                .map(|(v, p)| ((v - p) / input.dt).powi(2))
+                .sum(),
+        );
+        set(RewardTerm::DofVelocity, robot.qd.iter().map(|v| v * v).sum());
+        let action_rate = |lower: bool| -> f64 {
+            input
+                .action
+                .iter()
+                .zip(input.previous_action)
+                .zip(&self.lower_joints)
+                .filter(|(_, &is_lower)| is_lower == lower)
+                .map(|((a, p), _)| ((a - p) as f64).powi(2))
+                .sum()
+        };
+        set(RewardTerm::LowerActionRate, action_rate(true));
+        set(RewardTerm::UpperActionRate, action_rate(false));
+        set(RewardTerm::Torque, input.torques.iter().map(|t| t * t).sum());
+
+        let feet = input.feet.iter().zip(input.foot_events);
+        set(
+            RewardTerm::FeetOrientation,
+            input
+                .feet
+                .iter()
+                .map(|f| projected_gravity(f.rotation).truncate().length())
+                .sum(),
+        );
+        let reference_speed = reference.root_twist.linear.truncate().length();
+        let air_time: f64 = input
+            .foot_events
+            .iter()
+            .filter(|e| e.first_contact)
+            .map(|e| e.last_air_time - l.target_air_time)
+            .sum();
+        set(
+            RewardTerm::FeetAirTime,
+            if reference_speed > l.air_time_min_reference_speed {
+                air_time
+            } else {
+                0.0
+            },
+        );
+        set(
+            RewardTerm::FeetContactForce,
+            input
+                .feet
+                .iter()
+                .map(|f| (f.contact_force.length() - l.max_contact_force).max(0.0))
+                .sum(),
+        );
+        let stumbles = input
+            .feet
+            .iter()
+            .any(|f| f.contact_force.truncate().length() > l.stumble_ratio * f.contact_force.z.abs());
+        set(RewardTerm::Stumble, if stumbles { 1.0 } else { 0.0 });
+        set(
+            RewardTerm::Slippage,
+            feet.clone()
+                .filter(|(_, e)| e.in_contact)
+                .map(|(f, _)| f.linear_velocity.length())
+                .sum(),
+        );
+        let all_in_air = !input.foot_events.is_empty() && input.foot_events.iter().all(|e| !e.in_contact);
+        set(RewardTerm::InTheAir, if all_in_air { 1.0 } else { 0.0 });
+        set(
+            RewardTerm::MaxFeetHeight,
+            input
+                .foot_events
+                .iter()
+                .filter(|e| e.first_contact)
+                .map(|e| (l.target_feet_height - e.max_height_in_air).max(0.0))
+                .sum(),
+        );
+        set(
+            RewardTerm::Orientation,
+            projected_gravity(robot.root.rotation).truncate().length_squared(),
+        );
+
+        set(
+            RewardTerm::TrackDofPosition,
+            (-mean_squared_difference(&reference.q, &robot.q) / s.dof_position).exp(),
+        );
+        set(
+            RewardTerm::TrackDofVelocity,
+            (-mean_squared_difference(&reference.qd, &robot.qd) / s.dof_velocity).exp(),
+        );
+        let robot_kp = &input.robot_keypoints;
+        let position_error = |select: &dyn Fn(usize) -> bool| {
+            mean_squared_vec_difference(&reference.keypoint_positions, robot_kp.positions, select)
+        };
+        let lower = position_error(&|i| self.lower_keypoints[i]);
+        let upper = position_error(&|i| !self.lower_keypoints[i]);
+        set(
+            RewardTerm::TrackBodyPosition,
+            s.body_position_lower_weight * (-lower / s.body_position_lower).exp()
+                + s.body_position_upper_weight * (-upper / s.body_position_upper).exp(),
+        );
+        let vr = position_error(&|i| self.vr_keypoints.contains(&i));
+        set(RewardTerm::TrackVrKeypoints, (-vr / s.vr_keypoints).exp());
+        let rotation_error = reference
+            .keypoint_rotations
+            .iter()
+            .zip(robot_kp.rotations)
+            .map(|(r, q)| rotation_angle(*r * q.conjugate()).powi(2))
+            .sum::<f64>()
+            / robot_kp.rotations.len().max(1) as f64;
+        set(RewardTerm::TrackBodyRotation, (-rotation_error / s.body_rotation).exp());
+        let all = |_: usize| true;
+        let velocity_error =
+            mean_squared_vec_difference(&reference.keypoint_velocities, robot_kp.linear_velocities, &all);
+        set(RewardTerm::TrackBodyVelocity, (-velocity_error / s.body_velocity).exp());
+        let angular_error = mean_squared_vec_difference(
+            &reference.keypoint_angular_velocities,
+            robot_kp.angular_velocities,
+            &all,
+        );
+        set(
+            RewardTerm::TrackBodyAngularVelocity,
+            (-angular_error / s.body_angular_velocity).exp(),
+        );
+        let root_velocity_error = (reference.root_twist.linear - robot.root_twist.linear).length_squared();
+        set(
+            RewardTerm::TrackRootVelocity,
+            (-root_velocity_error / s.root_velocity).exp(),
+        );
+        let root_angle = rotation_angle(reference.root.rotation * robot.root.rotation.conjugate());
+        set(
+            RewardTerm::TrackRootRotation,
+            (-root_angle.powi(2) / s.root_rotation).exp(),
+        );
+        raw
+    }
+}
+
+fn mean_squared_difference(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64
+}
+
+/// Mean over the selected points and their 3 axes of the squared difference.
+fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3], select: &dyn Fn(usize) -> bool) -> f64 {
+    let mut sum = 0.0;
+    let mut count = 0usize;
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        if select(i) {
+            sum += (*x - *y).length_squared();
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum / (3 * count) as f64
+    }
+}
+
+/// The rotation angle of `q` in [0, π].
+fn rotation_angle(q: DQuat) -> f64 {
+    2.0 * q.w.abs().min(1.0).acos()
+}
