@@ -26,12 +26,15 @@ use super::mask::CommandMask;
 #[serde(rename_all = "snake_case")]
 pub enum NamedMode {
     /// Upper-body joint angles and the root (Cheng et al., ExBody).
+    #[serde(rename = "exbody")]
     ExBody,
     /// All joint angles and the root (Fu et al., HumanPlus).
+    #[serde(rename = "humanplus")]
     HumanPlus,
     /// Shoulder, elbow, hand and ankle keypoints (He et al., H2O).
     H2o,
     /// Head and hand keypoints (He et al., OmniH2O).
+    #[serde(rename = "omnih2o")]
     OmniH2o,
     LeftHand,
     RightHand,
