@@ -36,7 +36,10 @@ fn h1_command_has_49_elements_and_95_values() {
     assert_eq!(values.len(), 95);
     assert_eq!(values.slice("head_keypoint").unwrap().start, 66);
     assert_eq!(values.slice("root_height").unwrap().start, 94);
-    assert_eq!(layout.elements[layout.element_index("torso").unwrap()].half, Half::Upper);
+    assert_eq!(
+        layout.elements[layout.element_index("torso").unwrap()].half,
+        Half::Upper
+    );
 }
 
 #[test]
@@ -60,7 +63,10 @@ fn keypoint_command_is_in_the_robot_heading_frame() {
     // World +x seen from a robot facing +y is to its right: (0, −1, 0).
     for k in 0..23 {
         let v = &out[3 * k..3 * k + 3];
-        assert!(v[0].abs() < 1e-6 && (v[1] + 1.0).abs() < 1e-6 && v[2].abs() < 1e-6, "{k}: {v:?}");
+        assert!(
+            v[0].abs() < 1e-6 && (v[1] + 1.0).abs() < 1e-6 && v[2].abs() < 1e-6,
+            "{k}: {v:?}"
+        );
     }
 }
 
@@ -180,7 +186,9 @@ fn named_modes_match_the_command_space_table() {
     let humanplus = names_on(&layout, &NamedMode::HumanPlus.mask(&layout).unwrap());
     assert_eq!(humanplus.len(), 26);
     assert_eq!(humanplus[0], "left_hip_yaw");
-    assert!(humanplus.iter().all(|n| layout.elements[layout.element_index(n).unwrap()].kind != ElementKind::Kinematic));
+    assert!(humanplus
+        .iter()
+        .all(|n| layout.elements[layout.element_index(n).unwrap()].kind != ElementKind::Kinematic));
 
     let h2o = [
         "left_ankle_link",
@@ -201,7 +209,10 @@ fn named_modes_match_the_command_space_table() {
     assert_eq!(names_on(&layout, &NamedMode::OmniH2o.mask(&layout).unwrap()), vr);
     assert_eq!(names_on(&layout, &NamedMode::TwoHands.mask(&layout).unwrap()), vr[..2]);
     assert_eq!(names_on(&layout, &NamedMode::LeftHand.mask(&layout).unwrap()), vr[..1]);
-    assert_eq!(names_on(&layout, &NamedMode::RightHand.mask(&layout).unwrap()), vr[1..2]);
+    assert_eq!(
+        names_on(&layout, &NamedMode::RightHand.mask(&layout).unwrap()),
+        vr[1..2]
+    );
     assert_eq!(names_on(&layout, &NamedMode::Head.mask(&layout).unwrap()), vr[2..]);
     assert_eq!(NamedMode::Full.mask(&layout).unwrap(), CommandMask::all(49));
 }
@@ -221,11 +232,21 @@ const EPISODES: usize = 10_000;
 fn assert_frequency(what: &str, count: usize, n: usize, p: f64) {
     let sigma = (p * (1.0 - p) / n as f64).sqrt();
     let f = count as f64 / n as f64;
-    assert!((f - p).abs() <= 5.0 * sigma + 1e-12, "{what}: frequency {f}, expected {p} ± 5·{sigma}");
+    assert!(
+        (f - p).abs() <= 5.0 * sigma + 1e-12,
+        "{what}: frequency {f}, expected {p} ± 5·{sigma}"
+    );
 }
 
 fn sampler(config: MaskSamplerConfig, switch: ModeSwitch) -> MaskSampler {
-    MaskSampler::new(&MaskConfig { sampler: config, switch }, &h1_layout()).unwrap()
+    MaskSampler::new(
+        &MaskConfig {
+            sampler: config,
+            switch,
+        },
+        &h1_layout(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -281,7 +302,10 @@ fn named_mode_sampler_picks_modes_by_weight_and_masks_equal_their_definitions() 
     let modes = [(NamedMode::ExBody, 1.0), (NamedMode::H2o, 2.0), (NamedMode::Head, 1.0)];
     let s = sampler(
         MaskSamplerConfig::NamedModes {
-            modes: modes.iter().map(|&(mode, weight)| WeightedMode { mode, weight }).collect(),
+            modes: modes
+                .iter()
+                .map(|&(mode, weight)| WeightedMode { mode, weight })
+                .collect(),
             keep_probability: None,
         },
         ModeSwitch::Never,
@@ -321,7 +345,9 @@ fn named_mode_sparsity_keeps_elements_with_the_configured_probability() {
     for _ in 0..EPISODES {
         let mask = s.sample(&mut rng);
         assert!(!mask.is_all_off());
-        assert!(definitions.iter().any(|d| mask.bits().zip(d.bits()).all(|(m, d)| !m || d)));
+        assert!(definitions
+            .iter()
+            .any(|d| mask.bits().zip(d.bits()).all(|(m, d)| !m || d)));
         for (e, on) in mask.bits().enumerate() {
             counts[e] += on as usize;
         }
