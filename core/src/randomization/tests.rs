@@ -1,1 +1,113 @@
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
+use super::*;
+use crate::validation::Interval;
+
+#[test]
+fn samples_respect_their_ranges() {
+    let model = RobotModel::h1();
+    let config = RandomizationConfig::default();
+    let randomizer = EpisodeRandomizer::new(&config, &model).unwrap();
+    let randomized: Vec<usize> = config
+        .mass_bodies
+        .iter()
+        .map(|n| model.body_index(n).unwrap())
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut delays_seen = [false; 4];
+    for _ in 0..1000 {
+        let e = randomizer.sample(&mut rng);
+        assert!((0.7..=1.3).contains(&e.friction_scale));
+        for (b, s) in e.mass_scales.iter().enumerate() {
+            if randomized.contains(&b) {
+                assert!((0.7..=1.3).contains(s));
+            } else {
+                assert_eq!(*s, 1.0, "body {b} is not randomised");
+            }
+        }
+        assert_eq!(e.torso_body, model.body_index("torso_link").unwrap());
+        assert!(e.torso_com_offset.abs().max_element() <= 0.1);
+        assert!(e
+            .kp_scales
+            .iter()
+            .chain(&e.kd_scales)
+            .all(|s| (0.75..=1.25).contains(s)));
+        assert!(e.control_delay_steps <= 3);
+        delays_seen[e.control_delay_steps as usize] = true;
+        assert!((0.0..=0.1).contains(&e.torque_noise_scale));
+        assert_eq!(e.push_interval_s, Some(5.0));
+        let push = e.sample_push(&mut rng);
+        assert!(push.x.abs() <= 1.0 && push.y.abs() <= 1.0 && push.z == 0.0);
+        let mut noise = [0.0; 19];
+        e.sample_torque_noise(&model, &mut rng, &mut noise);
+        for (n, j) in noise.iter().zip(&model.joints) {
+            assert!(n.abs() <= e.torque_noise_scale * j.effort);
+        }
+        assert_eq!(e.observation_noise.get("projected_gravity"), Some(&0.05));
+    }
+    assert_eq!(delays_seen, [true; 4], "every delay of 0..=3 occurs");
+}
+
+#[test]
+fn disabled_randomisation_is_the_identity() {
+    let model = RobotModel::h1();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let e = sample_episode(&RandomizationConfig::off(), &model, &mut rng).unwrap();
+    let identity = EpisodeRandomization {
+        torso_body: model.body_index("torso_link").unwrap(),
+        ..EpisodeRandomization::identity(&model)
+    };
+    assert_eq!(e, identity);
+    assert_eq!(e.sample_push(&mut rng), DVec3::ZERO);
+    let mut noise = [1.0; 19];
+    e.sample_torque_noise(&model, &mut rng, &mut noise);
+    assert_eq!(noise, [0.0; 19]);
+}
+
+#[test]
+fn episode_randomisation_is_deterministic_for_a_seed() {
+    let model = RobotModel::h1();
+    let config = RandomizationConfig::default();
+    let draw = |seed| sample_episode(&config, &model, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+    assert_eq!(draw(7), draw(7));
+    assert_ne!(draw(7), draw(8));
+}
+
+#[test]
+fn bad_randomisation_configs_name_the_field() {
+    let model = RobotModel::h1();
+    let mut c = RandomizationConfig::default();
+    c.friction.range = Interval::new(1.3, 0.7);
+    let err = EpisodeRandomizer::new(&c, &model).unwrap_err();
+    assert!(err.to_string().contains("randomization.friction.range"), "{err}");
+    let mut c = RandomizationConfig::default();
+    c.mass_bodies[0] = "tail".into();
+    let err = EpisodeRandomizer::new(&c, &model).unwrap_err();
+    assert!(err.to_string().contains("randomization.mass_bodies[0]"), "{err}");
+    let mut c = RandomizationConfig::default();
+    c.control_delay.min_steps = 4;
+    assert!(c
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("randomization.control_delay"));
+    let mut c = RandomizationConfig::default();
+    c.link_mass.range = Interval::new(f64::NAN, 1.0);
+    assert!(c.validate().is_err());
+
+    let parsed: RandomizationConfig =
+        toml::from_str("[friction]\nenabled = false\nrange = [0.5, 1.5]\n[push]\nenabled = true\ninterval_s = 8.0\nmax_velocity = 0.5\n")
+            .unwrap();
+    assert_eq!(parsed.friction.range, Interval::new(0.5, 1.5));
+    assert_eq!(parsed.push.interval_s, 8.0);
+    assert_eq!(parsed.pd_gains, RandomizationConfig::default().pd_gains);
+    assert!(
+        toml::from_str::<RandomizationConfig>("[friction]\nenabled = true\nrange = [0.5, 1.5]\nmean = 1.0\n").is_err()
+    );
+    let text = toml::to_string(&RandomizationConfig::default()).unwrap();
+    assert_eq!(
+        toml::from_str::<RandomizationConfig>(&text).unwrap(),
+        RandomizationConfig::default()
+    );
+}

@@ -113,7 +113,11 @@ fn penalty_terms_match_hand_computed_values() {
     let mut s = Scene::new();
     s.robot.qd[0] = 0.85 * s.model.joints[0].velocity + 0.5;
     s.robot.qd[1] = -(0.85 * s.model.joints[1].velocity + 3.0);
-    assert_close("dof velocity limits (excess clipped to 1)", s.raw(RewardTerm::DofVelocityLimits), 1.5);
+    assert_close(
+        "dof velocity limits (excess clipped to 1)",
+        s.raw(RewardTerm::DofVelocityLimits),
+        1.5,
+    );
 
     let mut s = Scene::new();
     s.terminated = true;
@@ -185,8 +189,16 @@ fn task_terms_match_hand_computed_values() {
     let mut s = Scene::new();
     s.robot.q[0] += 0.5;
     s.robot.qd[0] = 1.0;
-    assert_close("dof position", s.raw(RewardTerm::TrackDofPosition), (-(0.25 / 19.0) / 0.5f64).exp());
-    assert_close("dof velocity", s.raw(RewardTerm::TrackDofVelocity), (-1.0f64 / 19.0).exp());
+    assert_close(
+        "dof position",
+        s.raw(RewardTerm::TrackDofPosition),
+        (-(0.25 / 19.0) / 0.5f64).exp(),
+    );
+    assert_close(
+        "dof velocity",
+        s.raw(RewardTerm::TrackDofVelocity),
+        (-1.0f64 / 19.0).exp(),
+    );
 
     let mut s = Scene::new();
     s.keypoints.positions[0] += DVec3::new(0.3, 0.0, 0.0); // pelvis: lower half
@@ -195,14 +207,26 @@ fn task_terms_match_hand_computed_values() {
     let lower = 0.5 * (-(0.09 / 33.0) / 0.5f64).exp();
     let upper = (-(0.01 / 36.0) / 0.03f64).exp();
     assert_close("body position", s.raw(RewardTerm::TrackBodyPosition), lower + upper);
-    assert_close("vr keypoints", s.raw(RewardTerm::TrackVrKeypoints), (-(0.01 / 9.0) / 0.03f64).exp());
+    assert_close(
+        "vr keypoints",
+        s.raw(RewardTerm::TrackVrKeypoints),
+        (-(0.01 / 9.0) / 0.03f64).exp(),
+    );
 
     let mut s = Scene::new();
     s.keypoints.rotations[5] = DQuat::from_rotation_z(0.3) * s.keypoints.rotations[5];
     s.keypoints.linear_velocities[2] = DVec3::X;
     s.keypoints.angular_velocities[7] = DVec3::new(0.0, 2.0, 0.0);
-    assert_close("body rotation", s.raw(RewardTerm::TrackBodyRotation), (-(0.09 / 23.0) / 0.1f64).exp());
-    assert_close("body velocity", s.raw(RewardTerm::TrackBodyVelocity), (-(1.0 / 69.0) / 10.0f64).exp());
+    assert_close(
+        "body rotation",
+        s.raw(RewardTerm::TrackBodyRotation),
+        (-(0.09 / 23.0) / 0.1f64).exp(),
+    );
+    assert_close(
+        "body velocity",
+        s.raw(RewardTerm::TrackBodyVelocity),
+        (-(1.0 / 69.0) / 10.0f64).exp(),
+    );
     assert_close(
         "body angular velocity",
         s.raw(RewardTerm::TrackBodyAngularVelocity),
@@ -213,7 +237,11 @@ fn task_terms_match_hand_computed_values() {
     s.robot.root_twist.linear = DVec3::new(0.3, 0.4, 0.0);
     s.robot.root.rotation = DQuat::from_rotation_x(0.2);
     assert_close("root velocity", s.raw(RewardTerm::TrackRootVelocity), (-0.25f64).exp());
-    assert_close("root rotation", s.raw(RewardTerm::TrackRootRotation), (-0.04 / 0.1f64).exp());
+    assert_close(
+        "root rotation",
+        s.raw(RewardTerm::TrackRootRotation),
+        (-0.04 / 0.1f64).exp(),
+    );
 }
 
 #[test]
@@ -320,7 +348,11 @@ fn reward_config_parses_with_defaults_and_rejects_bad_values() {
     assert!(err.to_string().contains("reward.sigmas.body_rotation"), "{err}");
     let mut bad = RewardConfig::default();
     bad.weights.torque = f64::NAN;
-    assert!(bad.validate().unwrap_err().to_string().contains("reward.weights.torque"));
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("reward.weights.torque"));
     let mut bad = RewardConfig::default();
     bad.vr_keypoints.push("tail".into());
     let err = RewardFunction::new(&bad, &RobotModel::h1()).unwrap_err();
