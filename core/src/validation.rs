@@ -71,6 +71,17 @@ pub fn check_probability(field: &str, value: f64) -> Result<(), ValidationError>
     Ok(())
 }
 
+/// Errors on the first non-finite value, naming `field[index]`.
+pub fn check_all_finite(field: &str, values: &[f64]) -> Result<(), ValidationError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(ValidationError::invalid(
+            format!("{field}[{i}]"),
+            format!("{} is not finite", values[i]),
+        )),
+    }
+}
+
 /// A closed interval `[low, high]`, written `[low, high]` in TOML.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(from = "[f64; 2]", into = "[f64; 2]")]

@@ -467,3 +467,19 @@ fn mask_round_trips_through_its_float_form() {
     f[0] = 0.5;
     assert!(CommandMask::from_f32(&f).unwrap_err().to_string().contains("mask[0]"));
 }
+
+#[test]
+fn a_non_finite_reference_is_an_error_naming_the_element() {
+    let model = RobotModel::h1();
+    let layout = CommandLayout::new(&model);
+    let mut reference = reference_standing(&model);
+    reference.q[11] = f64::NAN;
+    let state = RobotState::default_standing(&model);
+    let input = CommandInput {
+        robot_root: &state.root,
+        robot_q: &state.q,
+        reference: &reference,
+    };
+    let err = write_command(&layout, &input, &mut [0.0; 95]).unwrap_err();
+    assert!(err.to_string().contains("command element left_shoulder_pitch"), "{err}");
+}

@@ -63,6 +63,20 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
     for (dst, v) in out[layout.root_values()].iter_mut().zip(root_terms) {
         *dst = v as f32;
     }
+    check_finite_command(layout, out)
+}
+
+/// Errors on the first element with a non-finite value, naming it.
+fn check_finite_command(layout: &CommandLayout, values: &[f32]) -> Result<(), ValidationError> {
+    for e in &layout.elements {
+        let v = &values[e.value_start..e.value_start + e.value_len];
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ValidationError::invalid(
+                format!("command element {}", e.name),
+                format!("{x} is not finite (non-finite robot state or reference)"),
+            ));
+        }
+    }
     Ok(())
 }
 

@@ -5,6 +5,8 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
+use crate::validation::ValidationError;
+
 /// A named run of consecutive entries of a vector.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Slice {
@@ -72,6 +74,21 @@ impl ObsLayout {
     /// The entries of the slice `name`.
     pub fn range(&self, name: &str) -> Option<Range<usize>> {
         self.slice(name).map(Slice::range)
+    }
+
+    /// Errors on the first non-finite entry of `values`, naming its slice; non-finite inputs show up here.
+    pub fn check_finite(&self, values: &[f32]) -> Result<(), ValidationError> {
+        let Some(i) = values.iter().position(|v| !v.is_finite()) else {
+            return Ok(());
+        };
+        let place = match self.slices.iter().find(|s| s.range().contains(&i)) {
+            Some(s) => format!("{}[{}]", s.name, i - s.start),
+            None => format!("[{i}]"),
+        };
+        Err(ValidationError::invalid(
+            format!("{} observation {place}", self.name),
+            format!("{} is not finite (non-finite input)", values[i]),
+        ))
     }
 
     /// A Markdown table (name, offset, length) for documentation and logs.

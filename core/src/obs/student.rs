@@ -104,7 +104,7 @@ impl StudentLayout {
         let inv = robot.root.rotation.conjugate();
         put_vec3(&mut out[2 * nj..2 * nj + 3], inv * robot.root_twist.angular);
         put_vec3(&mut out[2 * nj + 3..2 * nj + 6], projected_gravity(robot.root.rotation));
-        Ok(())
+        self.proprioception.check_finite(out)
     }
 
     /// Writes the student observation (1782 for the H1).
@@ -127,6 +127,7 @@ impl StudentLayout {
         let (last_action, history) = rest.split_at_mut(nj);
         last_action.copy_from_slice(input.last_action);
         check_len("history frame", p + nj, input.history.frame_len())?;
-        input.history.write_newest_first(history)
+        input.history.write_newest_first(history)?;
+        self.student.check_finite(out)
     }
 }

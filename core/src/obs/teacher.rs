@@ -160,7 +160,7 @@ impl TeacherLayout {
         }
         c.take(self.num_joints).copy_from_slice(input.last_action);
         debug_assert_eq!(c.position(), self.teacher.len());
-        Ok(())
+        self.teacher.check_finite(out)
     }
 
     /// Writes the critic observation: the teacher's, then the privileged slices.
@@ -204,7 +204,7 @@ impl TeacherLayout {
         c.take(1)[0] = root.translation.z as f32;
         c.vec3(root.rotation.conjugate() * privileged.root_linear_velocity);
         debug_assert_eq!(c.position() + self.teacher.len(), self.critic.len());
-        Ok(())
+        self.critic.check_finite(out)
     }
 }
 

@@ -298,3 +298,30 @@ fn teacher_input_of_the_wrong_size_is_an_error() {
     let err = layout.write_teacher(&input, &mut [0.0; 913]).unwrap_err();
     assert!(err.to_string().contains("reference.rotations"), "{err}");
 }
+
+#[test]
+fn non_finite_inputs_are_errors_naming_the_slice() {
+    let model = RobotModel::h1();
+    let layout = TeacherLayout::new(&model).unwrap();
+    let (root, robot) = yawed_robot();
+    let mut reference = robot.clone();
+    reference.positions[2].y = f64::NAN;
+    let input = TeacherInput {
+        robot_root: &root,
+        robot: robot.view(),
+        reference: reference.view(),
+        last_action: &[0.0; 19],
+    };
+    let err = layout.write_teacher(&input, &mut [0.0; 913]).unwrap_err();
+    // World y of keypoint 2 is its heading-frame x for a robot facing +y.
+    assert!(
+        err.to_string().contains("teacher observation diff_positions[6]"),
+        "{err}"
+    );
+
+    let student = StudentLayout::new(&model);
+    let mut state = RobotState::default_standing(&model);
+    state.qd[3] = f64::INFINITY;
+    let err = student.write_proprioception(&state, &mut [0.0; 44]).unwrap_err();
+    assert!(err.to_string().contains("joint_velocities[3]"), "{err}");
+}

@@ -4,7 +4,7 @@ use crate::math::{DQuat, DVec3};
 use crate::obs::{projected_gravity, KeypointView};
 use crate::robot::RobotModel;
 use crate::state::{MotionFrame, RobotState};
-use crate::validation::{check_len, check_positive, ValidationError};
+use crate::validation::{check_all_finite, check_len, check_positive, ValidationError};
 
 use super::config::RewardConfig;
 use super::feet::{FootEvent, FootState};
@@ -127,6 +127,12 @@ impl RewardFunction {
             };
             weighted[term.index()] = self.config.weights.get(term) * raw[term.index()] * group_scale * dt_factor;
         }
+        if let Some(term) = RewardTerm::ALL.into_iter().find(|t| !weighted[t.index()].is_finite()) {
+            return Err(ValidationError::invalid(
+                format!("reward term {}", term.name()),
+                format!("{} is not finite (non-finite input)", raw[term.index()]),
+            ));
+        }
         Ok(RewardBreakdown {
             raw,
             weighted,
@@ -147,6 +153,40 @@ impl RewardFunction {
         check_len("previous_action", nj, input.previous_action.len())?;
         check_len("feet", self.num_feet, input.feet.len())?;
         check_len("foot_events", self.num_feet, input.foot_events.len())?;
+        if !input.robot.is_finite() {
+            return Err(ValidationError::invalid("robot", "the robot state is not finite"));
+        }
+        check_all_finite("previous_qd", input.previous_qd)?;
+        check_all_finite("torques", input.torques)?;
+        for (field, a) in [("action", input.action), ("previous_action", input.previous_action)] {
+            if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+                return Err(ValidationError::invalid(format!("{field}[{i}]"), "is not finite"));
+            }
+        }
+        for (i, f) in input.feet.iter().enumerate() {
+            let finite = f.contact_force.is_finite()
+                && f.linear_velocity.is_finite()
+                && f.rotation.is_finite()
+                && f.height.is_finite();
+            if !finite {
+                return Err(ValidationError::invalid(format!("feet[{i}]"), "is not finite"));
+            }
+        }
+        for (i, e) in input.foot_events.iter().enumerate() {
+            if !(e.last_air_time.is_finite() && e.max_height_in_air.is_finite()) {
+                return Err(ValidationError::invalid(format!("foot_events[{i}]"), "is not finite"));
+            }
+        }
+        let r = input.reference;
+        let root_finite = r.root.translation.is_finite()
+            && r.root.rotation.is_finite()
+            && r.root_twist.linear.is_finite()
+            && r.root_twist.angular.is_finite();
+        if !root_finite {
+            return Err(ValidationError::invalid("reference.root", "is not finite"));
+        }
+        check_all_finite("reference.q", &r.q)?;
+        check_all_finite("reference.qd", &r.qd)?;
         input.robot_keypoints.check("robot_keypoints", nk)?;
         KeypointView::of_reference(input.reference).check("reference", nk)?;
         check_positive("dt", input.dt)

@@ -381,3 +381,46 @@ fn reward_inputs_of_the_wrong_size_are_errors() {
     let f = RewardFunction::new(&RewardConfig::default(), &s.model).unwrap();
     assert!(f.compute(&input, 1.0).unwrap_err().to_string().contains("torques"));
 }
+
+#[test]
+fn a_non_finite_input_is_an_error_naming_the_input_or_term() {
+    let mut s = Scene::new();
+    s.torques[0] = f64::NAN;
+    s.feet[1].contact_force.x = f64::NAN;
+    let input = RewardInput {
+        robot: &s.robot,
+        previous_qd: &s.previous_qd,
+        robot_keypoints: s.keypoints.view(),
+        reference: &s.reference,
+        torques: &s.torques,
+        action: &s.action,
+        previous_action: &s.previous_action,
+        feet: &s.feet,
+        foot_events: &s.events,
+        terminated: false,
+        dt: DT,
+    };
+    let f = RewardFunction::new(&RewardConfig::default(), &s.model).unwrap();
+    let err = f.compute(&input, 1.0).unwrap_err();
+    assert!(err.to_string().contains("torques[0]"), "{err}");
+    let input = RewardInput {
+        torques: &[0.0; 19],
+        ..input
+    };
+    let err = f.compute(&input, 1.0).unwrap_err();
+    assert!(err.to_string().contains("feet[1]"), "{err}");
+    // Keypoint inputs are caught at the term they spoil.
+    let mut keypoints = s.keypoints.clone();
+    keypoints.angular_velocities[3].x = f64::NAN;
+    let feet = Scene::new().feet;
+    let input = RewardInput {
+        feet: &feet,
+        robot_keypoints: keypoints.view(),
+        ..input
+    };
+    let err = f.compute(&input, 1.0).unwrap_err();
+    assert!(
+        err.to_string().contains("reward term track_body_angular_velocity"),
+        "{err}"
+    );
+}

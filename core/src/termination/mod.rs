@@ -7,7 +7,7 @@ use crate::command::CommandMask;
 use crate::math::{DQuat, DVec3};
 use crate::obs::projected_gravity;
 use crate::robot::RobotModel;
-use crate::validation::{check_len, check_non_negative, check_positive, ValidationError};
+use crate::validation::{check_finite, check_len, check_non_negative, check_positive, ValidationError};
 
 /// How far tracked keypoints may drift from the reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -152,6 +152,19 @@ impl TerminationCheck {
                 actual: input.tracked.len(),
             });
         }
+        if !input.root_rotation.is_finite() {
+            return Err(ValidationError::invalid("root_rotation", "is not finite"));
+        }
+        for (field, points) in [
+            ("body_contact_forces", input.body_contact_forces),
+            ("robot_keypoints", input.robot_keypoints),
+            ("reference_keypoints", input.reference_keypoints),
+        ] {
+            if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+                return Err(ValidationError::invalid(format!("{field}[{i}]"), "is not finite"));
+            }
+        }
+        check_finite("episode_time_s", input.episode_time_s)?;
         let g = projected_gravity(input.root_rotation);
         let tilt = g.x.abs() > c.gravity_x_threshold || g.y.abs() > c.gravity_y_threshold;
         let undesired_contact = input

@@ -154,3 +154,24 @@ fn termination_config_is_validated_and_inputs_checked() {
         .to_string()
         .contains("body_contact_forces"));
 }
+
+#[test]
+fn non_finite_inputs_are_errors() {
+    let mut s = Scene::new();
+    s.robot[4].z = f64::NAN;
+    let input = TerminationInput {
+        root_rotation: s.root_rotation,
+        body_contact_forces: &s.forces,
+        robot_keypoints: &s.robot,
+        reference_keypoints: &s.reference,
+        tracked: &s.tracked,
+        episode_time_s: 0.0,
+        motion_ended: false,
+    };
+    let check = TerminationCheck::new(&TerminationConfig::default(), &s.model).unwrap();
+    assert!(check
+        .check(&input)
+        .unwrap_err()
+        .to_string()
+        .contains("robot_keypoints[4]"));
+}
