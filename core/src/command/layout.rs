@@ -182,6 +182,18 @@ impl CommandLayout {
         self.elements.iter().position(|e| e.name == name)
     }
 
+    /// The mask's layout: one entry per element, named after it.
+    pub fn mask_layout(&self) -> ObsLayout {
+        ObsLayout::new(
+            "mask",
+            self.elements
+                .iter()
+                .enumerate()
+                .map(|(i, e)| Slice::new(e.name.clone(), i, 1))
+                .collect(),
+        )
+    }
+
     /// The command vector's layout: one slice per element, named after it.
     pub fn value_layout(&self) -> ObsLayout {
         ObsLayout::new(

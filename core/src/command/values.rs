@@ -6,10 +6,11 @@
 //! - joint: reference joint angle minus the robot's joint angle (the student also sees its own angles,
 //!   so this carries the same information as the absolute target while staying centred on zero);
 //! - root: reference root linear velocity in the reference root frame, reference roll and pitch, the yaw
-//!   of the reference root minus the robot's (wrapped), and the reference root height.
+//!   of the reference root minus the robot's, and the reference root height. Angles are in (−π, π]
+//!   (the official code takes them modulo 2π, which makes a small negative roll about 2π).
 
 use crate::math::{heading_inverse, rpy_from_quat, wrap_angle, Pose};
-use crate::state::MotionFrame;
+use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
 
 use super::layout::CommandLayout;
@@ -21,6 +22,17 @@ pub struct CommandInput<'a> {
     pub robot_root: &'a Pose,
     pub robot_q: &'a [f64],
     pub reference: &'a MotionFrame,
+}
+
+impl<'a> CommandInput<'a> {
+    /// The command input for a robot state and a reference frame.
+    pub fn new(robot: &'a RobotState, reference: &'a MotionFrame) -> CommandInput<'a> {
+        CommandInput {
+            robot_root: &robot.root,
+            robot_q: &robot.q,
+            reference,
+        }
+    }
 }
 
 /// Writes the full (unmasked) command into `out` (length `layout.value_len()`).

@@ -116,11 +116,7 @@ impl StudentLayout {
         let (proprio, rest) = out.split_at_mut(p);
         self.write_proprioception(input.robot, proprio)?;
         let (command, rest) = rest.split_at_mut(self.command.value_len());
-        let command_input = CommandInput {
-            robot_root: &input.robot.root,
-            robot_q: &input.robot.q,
-            reference: input.reference,
-        };
+        let command_input = CommandInput::new(input.robot, input.reference);
         write_masked_command(&self.command, &command_input, input.mask, command)?;
         let (mask, rest) = rest.split_at_mut(self.command.num_elements());
         input.mask.write_f32(mask)?;

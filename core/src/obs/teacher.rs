@@ -17,7 +17,19 @@
 //! | reference_rotations        | 138    | tan-norm of the reference keypoint rotations               |
 //! | last_action                | 19     | the previous action                                        |
 //!
-//! 342 + 552 + 19 = 913. The critic appends the privileged slices of [`PrivilegedInput`].
+//! 342 + 552 + 19 = 913. The critic appends privileged slices (74 for the H1, 987 in all):
+//!
+//! | slice                | length | content                                                  |
+//! |----------------------|--------|----------------------------------------------------------|
+//! | friction_scale       | 1      | ground friction multiplier                               |
+//! | mass_scales          | 20     | mass multiplier per body                                 |
+//! | torso_com_offset     | 3      | torso centre-of-mass offset (m, torso frame)             |
+//! | kp_scales, kd_scales | 19, 19 | PD gain multipliers per joint                            |
+//! | control_delay_steps  | 1      | physics steps of control delay                           |
+//! | torque_noise_scale   | 1      | torque noise amplitude (fraction of effort)              |
+//! | feet_contact_forces  | 6      | net contact force per foot, heading frame                |
+//! | root_height          | 1      | root z                                                   |
+//! | root_linear_velocity | 3      | root linear velocity in the root frame                   |
 
 use crate::math::{heading_inverse, heading_rotation, DQuat, DVec3, Pose};
 use crate::randomization::EpisodeRandomization;

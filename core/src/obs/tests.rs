@@ -32,6 +32,8 @@ fn h1_layouts_have_the_official_sizes() {
     assert_eq!(student.student.range("last_action"), Some(188..207));
     assert_eq!(student.student.range("history"), Some(207..1782));
     assert_eq!(student.new_history().frame_len(), 63);
+    let mask = student.command.mask_layout();
+    assert_eq!((mask.len(), mask.slices[48].name.as_str()), (49, "root_height"));
     let table = student.student.to_markdown();
     assert!(
         table.contains("| history | 207 | 1575 |") && table.contains("| total | | 1782 |"),
@@ -233,11 +235,7 @@ fn student_observation_concatenates_its_parts() {
     let at = |name: &str| layout.student.range(name).unwrap();
     assert_eq!(&out[..44], &proprio[..]);
     let mut command = vec![0.0f32; 95];
-    let command_input = CommandInput {
-        robot_root: &state.root,
-        robot_q: &state.q,
-        reference: &reference,
-    };
+    let command_input = CommandInput::new(&state, &reference);
     write_masked_command(&CommandLayout::new(&model), &command_input, &mask, &mut command).unwrap();
     assert_eq!(&out[at("command")], &command[..]);
     assert!((out[at("command")][69 + 12] - 0.4).abs() < 1e-6);

@@ -8,13 +8,14 @@ pub use config::{DelayConfig, ObservationNoiseConfig, PushConfig, RandomizationC
 use std::collections::BTreeMap;
 
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::math::DVec3;
 use crate::robot::RobotModel;
 use crate::validation::ValidationError;
 
 /// One episode's draw. Identity values: scales 1, offsets 0, no delay, no noise, no pushes.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRandomization {
     /// Multiplier on the nominal ground friction.
     pub friction_scale: f64,

@@ -1,5 +1,7 @@
 //! Evaluation of every reward term from explicit inputs, and their weighted sum.
 
+use serde::{Deserialize, Serialize};
+
 use crate::math::{DQuat, DVec3};
 use crate::obs::{projected_gravity, KeypointView};
 use crate::robot::RobotModel;
@@ -34,7 +36,7 @@ pub struct RewardInput<'a> {
 }
 
 /// Every term's raw value and its contribution to the reward, and the total.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RewardBreakdown {
     /// The unweighted term, by [`RewardTerm::index`].
     pub raw: [f64; NUM_REWARD_TERMS],

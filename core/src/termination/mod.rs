@@ -75,7 +75,7 @@ pub struct TerminationInput<'a> {
 }
 
 /// Which conditions hold at this step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EpisodeEnd {
     pub tilt: bool,
     pub undesired_contact: bool,
