@@ -3,7 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::validation::{check_positive, check_probability, ValidationError};
+use crate::validation::{check_finite, check_positive, check_probability, ValidationError};
 
 use super::layout::{CommandLayout, ElementKind, Half};
 use super::mask::CommandMask;
@@ -107,6 +107,7 @@ enum SamplerKind {
         keep_probability: f64,
     },
     Named {
+        modes: Vec<NamedMode>,
         masks: Vec<CommandMask>,
         cumulative_weights: Vec<f64>,
         keep_probability: Option<f64>,
@@ -119,79 +120,24 @@ impl MaskSampler {
             MaskSamplerConfig::Paper {
                 mode_probability,
                 keep_probability,
-            } => {
-                check_positive_probability("mask.sampler.mode_probability", *mode_probability)?;
-                check_positive_probability("mask.sampler.keep_probability", *keep_probability)?;
-                let mut groups = Vec::new();
-                for half in [Half::Upper, Half::Lower] {
-                    for kind in [ElementKind::Kinematic, ElementKind::Joint, ElementKind::Root] {
-                        let group = layout.group(half, kind);
-                        if !group.is_empty() {
-                            groups.push(group);
-                        }
-                    }
-                }
-                SamplerKind::Paper {
-                    groups,
-                    mode_probability: *mode_probability,
-                    keep_probability: *keep_probability,
-                }
-            }
+            } => paper_kind(layout, *mode_probability, *keep_probability)?,
             MaskSamplerConfig::NamedModes {
                 modes,
                 keep_probability,
-            } => {
-                if modes.is_empty() {
-                    return Err(ValidationError::invalid(
-                        "mask.sampler.modes",
-                        "needs at least one mode",
-                    ));
-                }
-                let mut masks = Vec::with_capacity(modes.len());
-                let mut cumulative_weights = Vec::with_capacity(modes.len());
-                let mut total = 0.0;
-                for (i, m) in modes.iter().enumerate() {
-                    check_positive(&format!("mask.sampler.modes[{i}].weight"), m.weight)?;
-                    total += m.weight;
-                    cumulative_weights.push(total);
-                    masks.push(m.mode.mask(layout)?);
-                }
-                if let Some(p) = keep_probability {
-                    check_positive_probability("mask.sampler.keep_probability", *p)?;
-                }
-                SamplerKind::Named {
-                    masks,
-                    cumulative_weights,
-                    keep_probability: *keep_probability,
-                }
-            }
-            MaskSamplerConfig::Fixed { mode } => SamplerKind::Named {
-                masks: vec![mode.mask(layout)?],
-                cumulative_weights: vec![1.0],
-                keep_probability: None,
-            },
-        };
-        let switch_probability = match config.switch {
-            ModeSwitch::Never => 0.0,
-            ModeSwitch::PerStep { probability } => {
-                check_probability("mask.switch.probability", probability)?;
-                probability
-            }
-            ModeSwitch::MeanInterval { steps } => {
-                check_positive("mask.switch.steps", steps)?;
-                if steps < 1.0 {
-                    return Err(ValidationError::invalid(
-                        "mask.switch.steps",
-                        format!("{steps} is below one step"),
-                    ));
-                }
-                1.0 / steps
-            }
+            } => named_kind(layout, modes, *keep_probability)?,
+            MaskSamplerConfig::Fixed { mode } => named_kind(
+                layout,
+                &[WeightedMode {
+                    mode: *mode,
+                    weight: 1.0,
+                }],
+                None,
+            )?,
         };
         Ok(MaskSampler {
             num_elements: layout.num_elements(),
             kind,
-            switch_probability,
+            switch_probability: switch_probability(&config.switch)?,
         })
     }
 
@@ -202,13 +148,19 @@ impl MaskSampler {
 
     /// Draws an episode's mask; never all off.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> CommandMask {
+        self.sample_with_mode(rng).1
+    }
+
+    /// Like [`Self::sample`], also naming the mode the mask came from (none for the paper's sampler), so
+    /// that results can be reported per mode.
+    pub fn sample_with_mode<R: Rng + ?Sized>(&self, rng: &mut R) -> (Option<NamedMode>, CommandMask) {
         for _ in 0..MAX_REDRAWS {
-            let mask = self.draw(rng);
+            let (mode, mask) = self.draw(rng);
             if !mask.is_all_off() {
-                return mask;
+                return (mode, mask);
             }
         }
-        self.fallback(rng)
+        (None, self.fallback(rng))
     }
 
     /// Called once per policy step: with the switch probability, redraws `mask` and returns true.
@@ -221,7 +173,7 @@ impl MaskSampler {
         }
     }
 
-    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> CommandMask {
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> (Option<NamedMode>, CommandMask) {
         let mut mask = CommandMask::none(self.num_elements);
         match &self.kind {
             SamplerKind::Paper {
@@ -236,23 +188,22 @@ impl MaskSampler {
                         }
                     }
                 }
+                (None, mask)
             }
             SamplerKind::Named {
+                modes,
                 masks,
                 cumulative_weights,
                 keep_probability,
             } => {
-                let mode = &masks[pick_weighted(cumulative_weights, rng)];
-                for (e, on) in mode.bits().enumerate() {
-                    let keep = match keep_probability {
-                        Some(p) => rng.random_bool(*p),
-                        None => true,
-                    };
+                let pick = pick_weighted(cumulative_weights, rng);
+                for (e, on) in masks[pick].bits().enumerate() {
+                    let keep = keep_probability.is_none_or(|p| rng.random_bool(p));
                     mask.set(e, on && keep);
                 }
+                (Some(modes[pick]), mask)
             }
         }
-        mask
     }
 
     /// One element, uniformly among those the sampler can turn on.
@@ -268,6 +219,81 @@ impl MaskSampler {
             mask.set(allowed[rng.random_range(0..allowed.len())], true);
         }
         mask
+    }
+}
+
+/// The paper's groups: every non-empty (half, kind) pair of the layout.
+fn paper_kind(
+    layout: &CommandLayout,
+    mode_probability: f64,
+    keep_probability: f64,
+) -> Result<SamplerKind, ValidationError> {
+    check_positive_probability("mask.sampler.mode_probability", mode_probability)?;
+    check_positive_probability("mask.sampler.keep_probability", keep_probability)?;
+    let mut groups = Vec::new();
+    for half in [Half::Upper, Half::Lower] {
+        for kind in [ElementKind::Kinematic, ElementKind::Joint, ElementKind::Root] {
+            let group = layout.group(half, kind);
+            if !group.is_empty() {
+                groups.push(group);
+            }
+        }
+    }
+    Ok(SamplerKind::Paper {
+        groups,
+        mode_probability,
+        keep_probability,
+    })
+}
+
+fn named_kind(
+    layout: &CommandLayout,
+    modes: &[WeightedMode],
+    keep_probability: Option<f64>,
+) -> Result<SamplerKind, ValidationError> {
+    if modes.is_empty() {
+        return Err(ValidationError::invalid(
+            "mask.sampler.modes",
+            "needs at least one mode",
+        ));
+    }
+    if let Some(p) = keep_probability {
+        check_positive_probability("mask.sampler.keep_probability", p)?;
+    }
+    let mut masks = Vec::with_capacity(modes.len());
+    let mut cumulative_weights = Vec::with_capacity(modes.len());
+    let mut total = 0.0;
+    for (i, m) in modes.iter().enumerate() {
+        check_positive(&format!("mask.sampler.modes[{i}].weight"), m.weight)?;
+        total += m.weight;
+        cumulative_weights.push(total);
+        masks.push(m.mode.mask(layout)?);
+    }
+    Ok(SamplerKind::Named {
+        modes: modes.iter().map(|m| m.mode).collect(),
+        masks,
+        cumulative_weights,
+        keep_probability,
+    })
+}
+
+fn switch_probability(switch: &ModeSwitch) -> Result<f64, ValidationError> {
+    match *switch {
+        ModeSwitch::Never => Ok(0.0),
+        ModeSwitch::PerStep { probability } => {
+            check_probability("mask.switch.probability", probability)?;
+            Ok(probability)
+        }
+        ModeSwitch::MeanInterval { steps } => {
+            check_finite("mask.switch.steps", steps)?;
+            if steps < 1.0 {
+                return Err(ValidationError::invalid(
+                    "mask.switch.steps",
+                    format!("{steps} is below one step"),
+                ));
+            }
+            Ok(1.0 / steps)
+        }
     }
 }
 

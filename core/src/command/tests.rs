@@ -314,8 +314,9 @@ fn named_mode_sampler_picks_modes_by_weight_and_masks_equal_their_definitions() 
     let mut counts = [0usize; 3];
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     for _ in 0..EPISODES {
-        let mask = s.sample(&mut rng);
+        let (mode, mask) = s.sample_with_mode(&mut rng);
         let which = definitions.iter().position(|d| *d == mask).expect("a defined mode");
+        assert_eq!(mode, Some(modes[which].0));
         counts[which] += 1;
     }
     for (i, &c) in counts.iter().enumerate() {
