@@ -195,13 +195,17 @@ impl RewardFunction {
     }
 
     fn raw_terms(&self, input: &RewardInput) -> [f64; NUM_REWARD_TERMS] {
-        let l = &self.config.limits;
-        let s = &self.config.sigmas;
-        let robot = input.robot;
-        let reference = input.reference;
         let mut raw = [0.0; NUM_REWARD_TERMS];
-        let mut set = |term: RewardTerm, value: f64| raw[term.index()] = value;
+        self.penalty_terms(input, &mut raw);
+        self.regularization_terms(input, &mut raw);
+        self.task_terms(input, &mut raw);
+        raw
+    }
 
+    /// Limits and termination.
+    fn penalty_terms(&self, input: &RewardInput, raw: &mut [f64; NUM_REWARD_TERMS]) {
+        let robot = input.robot;
+        let mut set = |term: RewardTerm, value: f64| raw[term.index()] = value;
         set(
             RewardTerm::TorqueLimits,
             input
@@ -230,7 +234,14 @@ impl RewardFunction {
                 .sum(),
         );
         set(RewardTerm::Termination, if input.terminated { 1.0 } else { 0.0 });
+    }
 
+    /// Smoothness, effort and foot behaviour.
+    fn regularization_terms(&self, input: &RewardInput, raw: &mut [f64; NUM_REWARD_TERMS]) {
+        let l = &self.config.limits;
+        let robot = input.robot;
+        let reference = input.reference;
+        let mut set = |term: RewardTerm, value: f64| raw[term.index()] = value;
         set(
             RewardTerm::DofAcceleration,
             robot
@@ -314,7 +325,14 @@ impl RewardFunction {
             RewardTerm::Orientation,
             projected_gravity(robot.root.rotation).truncate().length_squared(),
         );
+    }
 
+    /// Tracking of the reference: `exp(−error / σ)` terms.
+    fn task_terms(&self, input: &RewardInput, raw: &mut [f64; NUM_REWARD_TERMS]) {
+        let s = &self.config.sigmas;
+        let robot = input.robot;
+        let reference = input.reference;
+        let mut set = |term: RewardTerm, value: f64| raw[term.index()] = value;
         set(
             RewardTerm::TrackDofPosition,
             (-mean_squared_difference(&reference.q, &robot.q) / s.dof_position).exp(),
@@ -367,7 +385,6 @@ impl RewardFunction {
             RewardTerm::TrackRootRotation,
             (-root_angle.powi(2) / s.root_rotation).exp(),
         );
-        raw
     }
 }
 
