@@ -96,6 +96,7 @@ impl NamedMode {
             NamedMode::RightHand => def(&["right_hand"], &[], false),
             NamedMode::TwoHands => def(&["hand"], &[], false),
             NamedMode::Head => def(&["head"], &[], false),
+            // The empty fragment is contained in every name.
             NamedMode::Full => def(&[""], &[Half::Upper, Half::Lower], true),
         }
     }

@@ -455,12 +455,17 @@ fn mask_config_parses_from_toml_and_rejects_bad_fields() {
 }
 
 #[test]
-fn mask_round_trips_through_its_float_form() {
-    let layout = h1_layout();
+fn modes_are_written_in_config_by_their_names() {
     for mode in NamedMode::ALL {
         let text = toml::to_string(&WeightedMode { mode, weight: 1.0 }).unwrap();
         assert!(text.contains(&format!("mode = \"{}\"", mode.name())), "{text}");
+        assert_eq!(toml::from_str::<WeightedMode>(&text).unwrap().mode, mode);
     }
+}
+
+#[test]
+fn mask_round_trips_through_its_float_form() {
+    let layout = h1_layout();
     let mask = NamedMode::H2o.mask(&layout).unwrap();
     let mut f = vec![0.0f32; 49];
     mask.write_f32(&mut f).unwrap();
