@@ -7,8 +7,9 @@
 //! update is older than a timeout, so that a headset that loses a hand leaves that hand unconstrained
 //! instead of frozen at its last position.
 //!
-//! The layout is passed in as a [`CommandLayout`] of names and widths; HOVER's layout comes from
-//! `hover_core::command` (`CommandLayout::new` takes its element table as is).
+//! Nothing here knows HOVER's 49 elements: the layout is passed in as a [`CommandLayout`] of names and
+//! widths. The run-time wiring builds it from the element table of `hover_core::command`, and the mode
+//! masks ([`crate::command_mode::ModeMasks`]) from that module's mode definitions.
 
 use serde::Serialize;
 
