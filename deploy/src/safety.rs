@@ -24,6 +24,8 @@ pub enum SafetyConfigError {
     Parse { file: String, message: String },
     #[error("safety.{field}: {message}")]
     Invalid { field: &'static str, message: String },
+    #[error("robot model, joint '{joint}': {message}")]
+    Model { joint: String, message: String },
 }
 
 /// What the filter does with a policy output it cannot use.
@@ -119,6 +121,15 @@ impl SafetyConfig {
             );
         }
         for joint in &model.joints {
+            let model_error = |message: String| {
+                Err(SafetyConfigError::Model {
+                    joint: joint.name.clone(),
+                    message,
+                })
+            };
+            if !(joint.lower.is_finite() && joint.upper.is_finite() && joint.lower < joint.upper) {
+                return model_error(format!("unusable limits [{}, {}]", joint.lower, joint.upper));
+            }
             if 2.0 * self.joint_limit_margin >= joint.upper - joint.lower {
                 return invalid(
                     "joint_limit_margin",
@@ -128,14 +139,17 @@ impl SafetyConfig {
                     ),
                 );
             }
+            if ![joint.stiffness, joint.damping]
+                .iter()
+                .all(|g| g.is_finite() && *g >= 0.0)
+            {
+                return model_error(format!(
+                    "unusable PD gains (stiffness {}, damping {})",
+                    joint.stiffness, joint.damping
+                ));
+            }
             if !(joint.velocity.is_finite() && joint.velocity > 0.0) {
-                return invalid(
-                    "rate_limit_factor",
-                    format!(
-                        "joint '{}' has no velocity limit ({}) to rate-limit with",
-                        joint.name, joint.velocity
-                    ),
-                );
+                return model_error(format!("no velocity limit to rate-limit with ({})", joint.velocity));
             }
         }
         Ok(())
@@ -176,7 +190,8 @@ pub struct SafetyInput<'a> {
     /// Seconds on the loop's monotonic clock.
     pub now: f64,
     pub state: &'a StateSample,
-    /// When the command was last updated (the newest element update); `None` if never.
+    /// When the command was last updated (the newest update among the unmasked elements, as
+    /// `MaskedCommand::newest_update` gives it); `None` if never.
     pub command_timestamp: Option<f64>,
     /// The policy's joint position targets, in `RobotModel::joints` order.
     pub policy_targets: &'a [f64],
@@ -199,7 +214,7 @@ pub struct SafetyCounters {
     pub rate_limited_elements: u64,
 }
 
-/// The safety filter for one robot.
+/// The safety filter for one robot. Position commands carry the model's PD gains.
 #[derive(Clone, Debug)]
 pub struct SafetyFilter {
     config: SafetyConfig,

@@ -55,3 +55,21 @@ fn an_unknown_response_name_is_rejected() {
     let err = SafetyConfig::from_toml_str("invalid_output = \"explode\"", "safety.toml").unwrap_err();
     assert!(err.to_string().contains("explode"), "{err}");
 }
+
+#[test]
+fn a_model_without_usable_limits_velocities_or_gains_is_rejected_with_the_joint_named() {
+    let breakages: [fn(&mut hover_core::robot::Joint); 4] = [
+        |j| j.velocity = 0.0,
+        |j| j.lower = f64::NAN,
+        |j| j.upper = j.lower - 1.0,
+        |j| j.stiffness = f64::INFINITY,
+    ];
+    for (i, breakage) in breakages.iter().enumerate() {
+        let mut model = RobotModel::h1();
+        breakage(&mut model.joints[4]);
+        match SafetyFilter::new(&model, SafetyConfig::default()) {
+            Err(SafetyConfigError::Model { joint, .. }) => assert_eq!(joint, "left_ankle", "breakage {i}"),
+            other => panic!("breakage {i}: expected a model error, got {other:?}"),
+        }
+    }
+}

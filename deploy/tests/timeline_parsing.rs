@@ -124,3 +124,17 @@ fn an_empty_timeline_is_rejected() {
         Err(TimelineError::Empty { .. })
     ));
 }
+
+#[test]
+fn a_timeline_file_is_read_and_a_missing_one_is_named() {
+    let path = std::env::temp_dir().join(format!("hover_timeline_{}.toml", std::process::id()));
+    std::fs::write(&path, SCRIPT).unwrap();
+    let timeline = Timeline::from_file(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!(timeline.mode_at(9.0), Some(CommandMode::OmniH2O));
+    let err = Timeline::from_file(&path).unwrap_err().to_string();
+    assert!(
+        err.contains(&path.display().to_string()) && err.contains("cannot read"),
+        "{err}"
+    );
+}
