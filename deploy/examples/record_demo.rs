@@ -21,6 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut recorder = McapRecorder::new(file, &model, names, RecorderOptions::default())?;
     let shoulders = ["left_shoulder_roll", "right_shoulder_roll"].map(|n| model.joint_index(n).expect("H1 joint"));
     let hands = ["left_hand_keypoint", "right_hand_keypoint"].map(|n| model.keypoint_index(n).expect("H1 keypoint"));
+    let started = std::time::Instant::now();
     for k in 0..500 {
         let t = k as f64 * 0.02;
         let mut state = RobotState::default_standing(&model);
@@ -46,10 +47,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         recorder.record_mask(t, Some(mode), &bits)?;
     }
     recorder.finish()?;
+    let per_tick = started.elapsed().as_secs_f64() / 500.0;
     let summary = verify_recording(&std::fs::read(&path)?)?;
     println!(
-        "{path}: {} messages in {} chunks",
-        summary.message_count, summary.chunk_count
+        "{path}: {} messages in {} chunks, {:.1} µs of recording per 50 Hz tick (state, reference, mask)",
+        summary.message_count,
+        summary.chunk_count,
+        per_tick * 1e6
     );
     for (topic, t) in &summary.topics {
         println!("  {topic:24} {:26} {:>5} messages", t.schema_name, t.messages);

@@ -140,6 +140,8 @@ impl<W: Write + Seek> McapRecorder<W> {
             .profile("")
             .compression(compression)
             .chunk_size(Some(options.chunk_size))
+            // Compress on the calling thread: worker threads would compete with the control loop.
+            .compression_threads(0)
             .create(writer)?;
         let no_metadata = BTreeMap::new();
         let mut channel = |topic: &str, schema_name: &str, schema: Value| -> Result<u16, RecorderError> {
