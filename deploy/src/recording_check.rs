@@ -23,6 +23,7 @@ pub enum RecordingCheckError {
 /// One topic of a verified recording.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct TopicSummary {
+    /// Empty for a channel without a schema.
     pub schema_name: String,
     pub schema_encoding: String,
     pub message_encoding: String,
@@ -36,6 +37,7 @@ pub struct RecordingSummary {
     pub schema_count: usize,
     pub channel_count: usize,
     pub message_count: u64,
+    /// As the statistics say (held against the chunk indexes where the file has them).
     pub chunk_count: u64,
     /// Log times (ns) of the first and last message.
     pub start_time: u64,
@@ -71,7 +73,7 @@ pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheck
     let mut channels: HashMap<u16, ChannelInfo> = HashMap::new();
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
     let mut statistics = None;
-    let mut chunks = 0u64;
+    let mut chunk_indexes = 0u64;
     let mut times: Option<(u64, u64)> = None;
     while let Some(event) = reader.next_event() {
         match event? {
@@ -109,7 +111,7 @@ pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheck
                     let t = header.log_time;
                     times = Some(times.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
                 }
-                Record::ChunkIndex(_) => chunks += 1,
+                Record::ChunkIndex(_) => chunk_indexes += 1,
                 Record::Statistics(s) => statistics = Some(s),
                 _ => {}
             },
@@ -130,8 +132,11 @@ pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheck
             statistics.channel_count.into(),
             channels.len() as u64,
         ),
-        ("chunk_count".to_string(), statistics.chunk_count.into(), chunks),
     ];
+    // A writer may leave the chunk indexes out; where it wrote them, there is one per chunk.
+    if chunk_indexes > 0 {
+        checks.push(("chunk_count".into(), statistics.chunk_count.into(), chunk_indexes));
+    }
     if message_count > 0 {
         checks.push(("message_start_time".into(), statistics.message_start_time, start_time));
         checks.push(("message_end_time".into(), statistics.message_end_time, end_time));
@@ -152,15 +157,22 @@ pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheck
     }
     let mut topics = BTreeMap::new();
     for (id, channel) in &channels {
-        let schema = schemas.get(&channel.schema).ok_or(RecordingCheckError::UnknownSchema {
-            channel: *id,
-            schema: channel.schema,
-        })?;
+        // Schema id 0 is MCAP's "no schema".
+        let (schema_name, schema_encoding) = match channel.schema {
+            0 => (String::new(), String::new()),
+            id_of_schema => {
+                let schema = schemas.get(&id_of_schema).ok_or(RecordingCheckError::UnknownSchema {
+                    channel: *id,
+                    schema: id_of_schema,
+                })?;
+                (schema.name.clone(), schema.encoding.clone())
+            }
+        };
         topics.insert(
             channel.topic.clone(),
             TopicSummary {
-                schema_name: schema.name.clone(),
-                schema_encoding: schema.encoding.clone(),
+                schema_name,
+                schema_encoding,
                 message_encoding: channel.encoding.clone(),
                 messages: counts.get(id).copied().unwrap_or(0),
             },
@@ -171,7 +183,7 @@ pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheck
         schema_count: schemas.len(),
         channel_count: channels.len(),
         message_count,
-        chunk_count: chunks,
+        chunk_count: statistics.chunk_count.into(),
         start_time,
         end_time,
     })

@@ -317,3 +317,54 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(joint_state["velocity"][0].is_null());
     verify_recording(&bytes).unwrap();
 }
+
+#[test]
+fn an_uncompressed_recording_verifies_the_same() {
+    let model = RobotModel::h1();
+    let options = RecorderOptions {
+        compress: false,
+        ..RecorderOptions::default()
+    };
+    let mut recorder = McapRecorder::new(Cursor::new(Vec::new()), &model, mask_names(), options).unwrap();
+    for k in 0..5 {
+        recorder
+            .record_state(k as f64 * DT, &RobotState::default_standing(&model), None)
+            .unwrap();
+    }
+    let bytes = recorder.finish().unwrap().into_inner();
+    let check = verify_recording(&bytes).unwrap();
+    assert_eq!(check.topics[TOPIC_TRANSFORMS].messages, 5);
+    assert_eq!(check.topics[TOPIC_ROBOT_SCENE].messages, 1);
+    let mut corrupted = bytes.clone();
+    let middle = bytes.len() / 3;
+    corrupted[middle] ^= 0x01;
+    assert!(verify_recording(&corrupted).is_err());
+}
+
+fn schemaless_file(emit_statistics: bool) -> Vec<u8> {
+    let mut writer = mcap::WriteOptions::new()
+        .emit_statistics(emit_statistics)
+        .create(Cursor::new(Vec::new()))
+        .unwrap();
+    let channel = writer.add_channel(0, "/x", "json", &Default::default()).unwrap();
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: 1,
+        log_time: 1,
+        publish_time: 1,
+    };
+    writer.write_to_known_channel(&header, b"{}").unwrap();
+    writer.finish().unwrap();
+    writer.into_inner().into_inner()
+}
+
+#[test]
+fn a_file_without_statistics_is_reported_and_one_without_schemas_reads() {
+    assert!(matches!(
+        verify_recording(&schemaless_file(false)),
+        Err(hover_deploy::recording_check::RecordingCheckError::NoStatistics)
+    ));
+    let check = verify_recording(&schemaless_file(true)).unwrap();
+    assert_eq!(check.topics["/x"].schema_name, "");
+    assert_eq!(check.topics["/x"].messages, 1);
+}
