@@ -7,6 +7,7 @@
 
 pub mod command_mode;
 pub mod command_source;
+mod foxglove;
 pub mod mcap_recorder;
 pub mod recording_check;
 pub mod robot_interface;
