@@ -24,6 +24,7 @@ fn main() {
         busy(work);
         stats.record(TickTiming {
             start,
+            lateness: wake.woke_at.saturating_duration_since(wake.deadline).as_secs_f64(),
             inference: work.as_secs_f64(),
             work: wake.woke_at.elapsed().as_secs_f64(),
             missed_deadlines: wake.missed,
@@ -40,6 +41,7 @@ fn main() {
         busy(work);
         naive.record(TickTiming {
             start: woke,
+            lateness: 0.0,
             inference: work.as_secs_f64(),
             work: start.elapsed().as_secs_f64() - woke,
             missed_deadlines: 0,

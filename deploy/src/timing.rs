@@ -70,6 +70,8 @@ impl RunningStats {
 pub struct TickTiming {
     /// When the tick started (woke up).
     pub start: f64,
+    /// How long after its deadline the tick woke up (0 for a loop without deadlines).
+    pub lateness: f64,
     /// Time spent in the policy's forward pass.
     pub inference: f64,
     /// Time from the start to the command being written (state read, inference, filter, write).
@@ -84,6 +86,7 @@ pub struct LoopTimingStats {
     nominal_period: f64,
     periods: RunningStats,
     max_deviation: f64,
+    lateness: RunningStats,
     inference: RunningStats,
     work: RunningStats,
     overruns: u64,
@@ -101,6 +104,9 @@ pub struct TimingReport {
     pub jitter_std: f64,
     /// Largest |period − nominal period|.
     pub jitter_max: f64,
+    /// Wake-up time after the deadline.
+    pub lateness_mean: f64,
+    pub lateness_max: f64,
     pub inference_mean: f64,
     pub inference_max: f64,
     pub work_mean: f64,
@@ -116,6 +122,7 @@ impl LoopTimingStats {
             nominal_period,
             periods: RunningStats::default(),
             max_deviation: 0.0,
+            lateness: RunningStats::default(),
             inference: RunningStats::default(),
             work: RunningStats::default(),
             overruns: 0,
@@ -131,6 +138,7 @@ impl LoopTimingStats {
             self.max_deviation = self.max_deviation.max((period - self.nominal_period).abs());
         }
         self.last_start = Some(tick.start);
+        self.lateness.push(tick.lateness);
         self.inference.push(tick.inference);
         self.work.push(tick.work);
         if tick.work > self.nominal_period {
@@ -146,6 +154,8 @@ impl LoopTimingStats {
             mean_period: self.periods.mean(),
             jitter_std: self.periods.std(),
             jitter_max: self.max_deviation,
+            lateness_mean: self.lateness.mean(),
+            lateness_max: self.lateness.max(),
             inference_mean: self.inference.mean(),
             inference_max: self.inference.max(),
             work_mean: self.work.mean(),
@@ -161,13 +171,16 @@ impl fmt::Display for TimingReport {
         let us = |s: f64| s * 1e6;
         write!(
             f,
-            "{} ticks, period {:.1} µs (nominal {:.1}), jitter std {:.1} µs max {:.1} µs, inference mean {:.1} µs \
-             max {:.1} µs, work mean {:.1} µs max {:.1} µs, {} overruns, {} missed deadlines",
+            "{} ticks, period {:.1} µs (nominal {:.1}), jitter std {:.1} µs max {:.1} µs, lateness mean {:.1} µs \
+             max {:.1} µs, inference mean {:.1} µs max {:.1} µs, work mean {:.1} µs max {:.1} µs, {} overruns, \
+             {} missed deadlines",
             self.ticks,
             us(self.mean_period),
             us(self.nominal_period),
             us(self.jitter_std),
             us(self.jitter_max),
+            us(self.lateness_mean),
+            us(self.lateness_max),
             us(self.inference_mean),
             us(self.inference_max),
             us(self.work_mean),

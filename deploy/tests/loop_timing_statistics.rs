@@ -9,6 +9,7 @@ use hover_deploy::timing::{deadline_offset, next_tick, LoopTimingStats, NextTick
 fn tick(start: f64, inference: f64, work: f64) -> TickTiming {
     TickTiming {
         start,
+        lateness: 0.0,
         inference,
         work,
         missed_deadlines: 0,
@@ -57,6 +58,7 @@ fn overruns_inference_and_missed_deadlines_are_counted() {
     stats.record(tick(0.02, 0.018, 0.025));
     stats.record(TickTiming {
         start: 0.06,
+        lateness: 0.0004,
         inference: 0.003,
         work: 0.006,
         missed_deadlines: 1,
@@ -68,6 +70,8 @@ fn overruns_inference_and_missed_deadlines_are_counted() {
     assert!((report.inference_mean - 0.006).abs() < 1e-12);
     assert_eq!(report.inference_max, 0.018);
     assert_eq!(report.work_max, 0.025);
+    assert!((report.lateness_mean - 0.0001).abs() < 1e-15);
+    assert_eq!(report.lateness_max, 0.0004);
     assert!((report.work_mean - 0.01425).abs() < 1e-12);
     let text = report.to_string();
     assert!(text.contains("2 overruns") && text.contains("1 missed"), "{text}");
