@@ -314,8 +314,9 @@ fn named_mode_sampler_picks_modes_by_weight_and_masks_equal_their_definitions() 
     let mut counts = [0usize; 3];
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     for _ in 0..EPISODES {
-        let mask = s.sample(&mut rng);
+        let (mode, mask) = s.sample_with_mode(&mut rng);
         let which = definitions.iter().position(|d| *d == mask).expect("a defined mode");
+        assert_eq!(mode, Some(modes[which].0));
         counts[which] += 1;
     }
     for (i, &c) in counts.iter().enumerate() {
@@ -454,16 +455,37 @@ fn mask_config_parses_from_toml_and_rejects_bad_fields() {
 }
 
 #[test]
-fn mask_round_trips_through_its_float_form() {
-    let layout = h1_layout();
+fn modes_are_written_in_config_by_their_names() {
     for mode in NamedMode::ALL {
         let text = toml::to_string(&WeightedMode { mode, weight: 1.0 }).unwrap();
         assert!(text.contains(&format!("mode = \"{}\"", mode.name())), "{text}");
+        assert_eq!(toml::from_str::<WeightedMode>(&text).unwrap().mode, mode);
     }
+}
+
+#[test]
+fn mask_round_trips_through_its_float_form() {
+    let layout = h1_layout();
     let mask = NamedMode::H2o.mask(&layout).unwrap();
     let mut f = vec![0.0f32; 49];
     mask.write_f32(&mut f).unwrap();
     assert_eq!(CommandMask::from_f32(&f).unwrap(), mask);
     f[0] = 0.5;
     assert!(CommandMask::from_f32(&f).unwrap_err().to_string().contains("mask[0]"));
+}
+
+#[test]
+fn a_non_finite_reference_is_an_error_naming_the_element() {
+    let model = RobotModel::h1();
+    let layout = CommandLayout::new(&model);
+    let mut reference = reference_standing(&model);
+    reference.q[11] = f64::NAN;
+    let state = RobotState::default_standing(&model);
+    let input = CommandInput {
+        robot_root: &state.root,
+        robot_q: &state.q,
+        reference: &reference,
+    };
+    let err = write_command(&layout, &input, &mut [0.0; 95]).unwrap_err();
+    assert!(err.to_string().contains("command element left_shoulder_pitch"), "{err}");
 }

@@ -6,10 +6,11 @@
 //! - joint: reference joint angle minus the robot's joint angle (the student also sees its own angles,
 //!   so this carries the same information as the absolute target while staying centred on zero);
 //! - root: reference root linear velocity in the reference root frame, reference roll and pitch, the yaw
-//!   of the reference root minus the robot's (wrapped), and the reference root height.
+//!   of the reference root minus the robot's, and the reference root height. Angles are in (−π, π]
+//!   (the official code takes them modulo 2π, which makes a small negative roll about 2π).
 
 use crate::math::{heading_inverse, rpy_from_quat, wrap_angle, Pose};
-use crate::state::MotionFrame;
+use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
 
 use super::layout::CommandLayout;
@@ -21,6 +22,17 @@ pub struct CommandInput<'a> {
     pub robot_root: &'a Pose,
     pub robot_q: &'a [f64],
     pub reference: &'a MotionFrame,
+}
+
+impl<'a> CommandInput<'a> {
+    /// The command input for a robot state and a reference frame.
+    pub fn new(robot: &'a RobotState, reference: &'a MotionFrame) -> CommandInput<'a> {
+        CommandInput {
+            robot_root: &robot.root,
+            robot_q: &robot.q,
+            reference,
+        }
+    }
 }
 
 /// Writes the full (unmasked) command into `out` (length `layout.value_len()`).
@@ -62,6 +74,20 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
     ];
     for (dst, v) in out[layout.root_values()].iter_mut().zip(root_terms) {
         *dst = v as f32;
+    }
+    check_finite_command(layout, out)
+}
+
+/// Errors on the first element with a non-finite value, naming it.
+fn check_finite_command(layout: &CommandLayout, values: &[f32]) -> Result<(), ValidationError> {
+    for e in &layout.elements {
+        let v = &values[e.value_start..e.value_start + e.value_len];
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ValidationError::invalid(
+                format!("command element {}", e.name),
+                format!("{x} is not finite (non-finite robot state or reference)"),
+            ));
+        }
     }
     Ok(())
 }

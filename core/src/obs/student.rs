@@ -104,7 +104,7 @@ impl StudentLayout {
         let inv = robot.root.rotation.conjugate();
         put_vec3(&mut out[2 * nj..2 * nj + 3], inv * robot.root_twist.angular);
         put_vec3(&mut out[2 * nj + 3..2 * nj + 6], projected_gravity(robot.root.rotation));
-        Ok(())
+        self.proprioception.check_finite(out)
     }
 
     /// Writes the student observation (1782 for the H1).
@@ -116,17 +116,14 @@ impl StudentLayout {
         let (proprio, rest) = out.split_at_mut(p);
         self.write_proprioception(input.robot, proprio)?;
         let (command, rest) = rest.split_at_mut(self.command.value_len());
-        let command_input = CommandInput {
-            robot_root: &input.robot.root,
-            robot_q: &input.robot.q,
-            reference: input.reference,
-        };
+        let command_input = CommandInput::new(input.robot, input.reference);
         write_masked_command(&self.command, &command_input, input.mask, command)?;
         let (mask, rest) = rest.split_at_mut(self.command.num_elements());
         input.mask.write_f32(mask)?;
         let (last_action, history) = rest.split_at_mut(nj);
         last_action.copy_from_slice(input.last_action);
         check_len("history frame", p + nj, input.history.frame_len())?;
-        input.history.write_newest_first(history)
+        input.history.write_newest_first(history)?;
+        self.student.check_finite(out)
     }
 }

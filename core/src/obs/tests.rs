@@ -32,6 +32,8 @@ fn h1_layouts_have_the_official_sizes() {
     assert_eq!(student.student.range("last_action"), Some(188..207));
     assert_eq!(student.student.range("history"), Some(207..1782));
     assert_eq!(student.new_history().frame_len(), 63);
+    let mask = student.command.mask_layout();
+    assert_eq!((mask.len(), mask.slices[48].name.as_str()), (49, "root_height"));
     let table = student.student.to_markdown();
     assert!(
         table.contains("| history | 207 | 1575 |") && table.contains("| total | | 1782 |"),
@@ -233,11 +235,7 @@ fn student_observation_concatenates_its_parts() {
     let at = |name: &str| layout.student.range(name).unwrap();
     assert_eq!(&out[..44], &proprio[..]);
     let mut command = vec![0.0f32; 95];
-    let command_input = CommandInput {
-        robot_root: &state.root,
-        robot_q: &state.q,
-        reference: &reference,
-    };
+    let command_input = CommandInput::new(&state, &reference);
     write_masked_command(&CommandLayout::new(&model), &command_input, &mask, &mut command).unwrap();
     assert_eq!(&out[at("command")], &command[..]);
     assert!((out[at("command")][69 + 12] - 0.4).abs() < 1e-6);
@@ -297,4 +295,31 @@ fn teacher_input_of_the_wrong_size_is_an_error() {
     };
     let err = layout.write_teacher(&input, &mut [0.0; 913]).unwrap_err();
     assert!(err.to_string().contains("reference.rotations"), "{err}");
+}
+
+#[test]
+fn non_finite_inputs_are_errors_naming_the_slice() {
+    let model = RobotModel::h1();
+    let layout = TeacherLayout::new(&model).unwrap();
+    let (root, robot) = yawed_robot();
+    let mut reference = robot.clone();
+    reference.positions[2].y = f64::NAN;
+    let input = TeacherInput {
+        robot_root: &root,
+        robot: robot.view(),
+        reference: reference.view(),
+        last_action: &[0.0; 19],
+    };
+    let err = layout.write_teacher(&input, &mut [0.0; 913]).unwrap_err();
+    // World y of keypoint 2 is its heading-frame x for a robot facing +y.
+    assert!(
+        err.to_string().contains("teacher observation diff_positions[6]"),
+        "{err}"
+    );
+
+    let student = StudentLayout::new(&model);
+    let mut state = RobotState::default_standing(&model);
+    state.qd[3] = f64::INFINITY;
+    let err = student.write_proprioception(&state, &mut [0.0; 44]).unwrap_err();
+    assert!(err.to_string().contains("joint_velocities[3]"), "{err}");
 }
