@@ -1,2 +1,3 @@
 //! Simulation of the robot in rapier, the vectorised HOVER environment and the rollout worker.
+pub mod env;
 pub mod sim;

@@ -287,6 +287,19 @@ impl RobotSim {
             .collect()
     }
 
+    /// The ground's contact force on every body during the last physics step (N, world frame), indexed
+    /// like `RobotModel::bodies`; `out` is overwritten.
+    pub fn ground_contact_forces(&self, out: &mut [DVec3]) {
+        out.fill(DVec3::ZERO);
+        contacts::accumulate_ground_forces(
+            &self.world.narrow_phase,
+            &self.world.colliders,
+            self.ground,
+            self.config.dt,
+            out,
+        );
+    }
+
     /// The ground's contact force on each foot during the last physics step (N, world frame), in
     /// `RobotModel::feet` order.
     pub fn foot_contact_forces(&self) -> Vec<DVec3> {

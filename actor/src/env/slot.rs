@@ -1,0 +1,465 @@
+//! One environment: a simulated robot, the episode it is in, and the step that advances both.
+
+use std::sync::Arc;
+
+use hover_core::command::{CommandLayout, CommandMask};
+use hover_core::math::DVec3;
+use hover_core::motion::MotionLibrary;
+use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
+use hover_core::obs::{ObsNoise, StudentLayout, TeacherLayout};
+use hover_core::randomization::{EpisodeRandomization, EpisodeRandomizer};
+use hover_core::reward::NUM_REWARD_TERMS;
+use hover_core::reward::{FeetTracker, FootEvent, FootState, RewardFunction, RewardInput};
+use hover_core::robot::RobotModel;
+use hover_core::state::{MotionFrame, RobotState};
+use hover_core::termination::{TerminationCheck, TerminationInput};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::config::EnvConfig;
+use super::stats::EpisodeStats;
+use super::EnvError;
+use crate::sim::{PhysicsParams, RobotSim};
+
+/// What every environment shares: the model, layouts, reward and termination rules, samplers.
+pub(crate) struct Shared {
+    pub model: RobotModel,
+    pub config: EnvConfig,
+    pub library: Arc<MotionLibrary>,
+    pub command: CommandLayout,
+    pub teacher: TeacherLayout,
+    pub student: StudentLayout,
+    pub rewards: RewardFunction,
+    pub termination: TerminationCheck,
+    pub masks: hover_core::command::MaskSampler,
+    pub randomizer: EpisodeRandomizer,
+    /// The oracle is asked to track every keypoint.
+    pub full_mask: CommandMask,
+}
+
+/// One environment's outputs of a step, written in place.
+pub(crate) struct SlotOutput {
+    pub teacher: Vec<f32>,
+    pub critic: Vec<f32>,
+    pub student: Vec<f32>,
+    /// The critic observation of the state the step ended in, before any reset (for bootstrapping a
+    /// truncated episode).
+    pub final_critic: Vec<f32>,
+    pub reward: f32,
+    pub reward_terms: [f32; NUM_REWARD_TERMS],
+    pub terminated: bool,
+    pub truncated: bool,
+    pub finished: Option<EpisodeStats>,
+    pub non_finite: bool,
+}
+
+impl SlotOutput {
+    fn new(shared: &Shared) -> SlotOutput {
+        let set = shared.config.observations;
+        let len = |on: bool, n: usize| if on { n } else { 0 };
+        SlotOutput {
+            teacher: vec![0.0; len(set.teacher, shared.teacher.teacher.len())],
+            critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
+            student: vec![0.0; len(set.student, shared.student.student.len())],
+            final_critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
+            reward: 0.0,
+            reward_terms: [0.0; NUM_REWARD_TERMS],
+            terminated: false,
+            truncated: false,
+            finished: None,
+            non_finite: false,
+        }
+    }
+}
+
+/// The episode an environment is in.
+struct Episode {
+    clip: usize,
+    start_time: f64,
+    steps: u32,
+    mask: CommandMask,
+    randomization: EpisodeRandomization,
+    /// Noise on the student's proprioception (the teacher sees the simulator's exact state).
+    obs_noise: ObsNoise,
+    next_push_s: Option<f64>,
+    stats: EpisodeStats,
+}
+
+pub(crate) struct Slot {
+    index: usize,
+    sim: RobotSim,
+    rng: ChaCha8Rng,
+    episode: Episode,
+    state: RobotState,
+    keypoints: KeypointStates,
+    reference: MotionFrame,
+    history: ProprioHistory,
+    proprio: Vec<f32>,
+    action: Vec<f32>,
+    last_action: Vec<f32>,
+    previous_qd: Vec<f64>,
+    previous_targets: Vec<f64>,
+    targets: Vec<f64>,
+    noisy_targets: Vec<f64>,
+    torque_noise: Vec<f64>,
+    torques: Vec<f64>,
+    feet: FeetTracker,
+    foot_states: Vec<FootState>,
+    foot_events: Vec<FootEvent>,
+    body_forces: Vec<DVec3>,
+    pub output: SlotOutput,
+}
+
+/// The seed of environment `index`'s generator: independent of how environments are spread on threads.
+fn slot_seed(seed: u64, index: usize) -> u64 {
+    // SplitMix64 of (seed, index), so neighbouring environments get unrelated streams.
+    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Slot {
+    pub fn new(shared: &Shared, index: usize) -> Result<Slot, EnvError> {
+        let model = &shared.model;
+        let sim = RobotSim::new(model, &shared.config.sim, &PhysicsParams::nominal(model))?;
+        let n = model.num_joints();
+        let state = RobotState::default_standing(model);
+        let reference = MotionFrame::from_state(model, &state);
+        let mut slot = Slot {
+            index,
+            sim,
+            rng: ChaCha8Rng::seed_from_u64(slot_seed(shared.config.seed, index)),
+            episode: Episode {
+                clip: 0,
+                start_time: 0.0,
+                steps: 0,
+                mask: shared.full_mask.clone(),
+                randomization: EpisodeRandomization::identity(model),
+                obs_noise: ObsNoise::none(&shared.student.student),
+                next_push_s: None,
+                stats: EpisodeStats::default(),
+            },
+            keypoints: KeypointStates::from_state(model, &state),
+            state,
+            reference,
+            history: shared.student.new_history(),
+            proprio: vec![0.0; shared.student.proprioception.len()],
+            action: vec![0.0; n],
+            last_action: vec![0.0; n],
+            previous_qd: vec![0.0; n],
+            previous_targets: model.default_q(),
+            targets: model.default_q(),
+            noisy_targets: model.default_q(),
+            torque_noise: vec![0.0; n],
+            torques: vec![0.0; n],
+            feet: FeetTracker::new(model.feet.len()),
+            foot_states: Vec::with_capacity(model.feet.len()),
+            foot_events: vec![FootEvent::default(); model.feet.len()],
+            body_forces: vec![DVec3::ZERO; model.bodies.len()],
+            output: SlotOutput::new(shared),
+        };
+        slot.reset(shared)?;
+        slot.write_observations(shared)?;
+        Ok(slot)
+    }
+
+    pub fn mask(&self) -> &CommandMask {
+        &self.episode.mask
+    }
+
+    /// Starts a new episode: a clip and start time, a mask, the episode's physics, the reference state.
+    fn reset(&mut self, shared: &Shared) -> Result<(), EnvError> {
+        let model = &shared.model;
+        let config = &shared.config;
+        let (clip, start_time) = if config.random_start {
+            let min_remaining = 2.0 * config.sim.control_dt();
+            shared
+                .library
+                .sample_episode_start(&mut self.rng, min_remaining)
+                .ok_or(EnvError::NoMotions)?
+        } else {
+            (
+                shared.library.sample_clip(&mut self.rng).ok_or(EnvError::NoMotions)?,
+                0.0,
+            )
+        };
+        let randomization = shared.randomizer.sample(&mut self.rng);
+        let params = PhysicsParams {
+            friction: randomization.friction_scale,
+            mass_scales: randomization.mass_scales.clone(),
+            torso_com_offset: randomization.torso_com_offset,
+            stiffness_scales: randomization.kp_scales.clone(),
+            damping_scales: randomization.kd_scales.clone(),
+        };
+        self.sim.set_physics_params(&params)?;
+        shared.library.clips()[clip].sample_into(start_time, &mut self.reference);
+        self.state = self.reference.robot_state();
+        self.sim.reset(&self.state)?;
+        self.state = self.sim.state();
+        self.keypoints = KeypointStates::from_state(model, &self.state);
+        let mask = shared.masks.sample(&mut self.rng);
+        let noise = &randomization.observation_noise;
+        let next_push_s = randomization.push_interval_s;
+        self.episode = Episode {
+            clip,
+            start_time,
+            steps: 0,
+            obs_noise: ObsNoise::new(&shared.student.student, noise)?,
+            stats: EpisodeStats::started(clip, mask.count_on()),
+            mask,
+            randomization,
+            next_push_s,
+        };
+        self.last_action.fill(0.0);
+        self.previous_qd.copy_from_slice(&self.state.qd);
+        self.previous_targets.copy_from_slice(&self.state.q);
+        self.feet.reset();
+        shared.student.write_proprioception(&self.state, &mut self.proprio)?;
+        self.history.fill(&self.proprio, &self.last_action)?;
+        Ok(())
+    }
+
+    /// Advances one policy step with `action`; writes the step's outputs and resets when the episode ends.
+    pub fn step(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
+        self.output.finished = None;
+        self.output.non_finite = false;
+        let result = self.advance(shared, action, penalty_scale);
+        let healthy = match result {
+            Ok(()) => self.outputs_finite(),
+            Err(EnvError::NonFinite(_)) => false,
+            Err(e) => return Err(e),
+        };
+        if !healthy {
+            // Nothing of a non-finite step reaches a network: the step ends the episode with no reward
+            // and no bootstrap, and the environment starts afresh.
+            self.output.non_finite = true;
+            self.output.reward = 0.0;
+            self.output.reward_terms = [0.0; NUM_REWARD_TERMS];
+            self.output.terminated = true;
+            self.output.truncated = false;
+            self.output.final_critic.fill(0.0);
+            let mut stats = self.episode.stats.clone();
+            stats.non_finite = true;
+            self.output.finished = Some(stats);
+            self.reset(shared)?;
+            self.write_observations(shared)?;
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
+        let model = &shared.model;
+        let config = &shared.config;
+        if let Some(i) = action.iter().position(|a| !a.is_finite()) {
+            return Err(EnvError::NonFinite(format!(
+                "action[{i}] of environment {}",
+                self.index
+            )));
+        }
+        for (a, &raw) in self.action.iter_mut().zip(action) {
+            *a = raw.clamp(-config.action_clip as f32, config.action_clip as f32);
+        }
+        for ((t, j), a) in self.targets.iter_mut().zip(&model.joints).zip(&self.action) {
+            *t = j.default_position + config.action_scale * f64::from(*a);
+        }
+
+        // Physics: the previous targets hold for the control delay, then the new ones; torque noise is a
+        // target offset (kp·δ = τ), exact for the PD law before its effort clamp.
+        let delay = self.episode.randomization.control_delay_steps as usize;
+        let noisy = self.episode.randomization.torque_noise_scale > 0.0;
+        if noisy {
+            self.episode
+                .randomization
+                .sample_torque_noise(model, &mut self.rng, &mut self.torque_noise);
+        }
+        self.torques.fill(0.0);
+        for substep in 0..config.sim.decimation {
+            let source = if substep < delay {
+                &self.previous_targets
+            } else {
+                &self.targets
+            };
+            self.noisy_targets.copy_from_slice(source);
+            if noisy {
+                for ((t, n), (j, kp)) in self
+                    .noisy_targets
+                    .iter_mut()
+                    .zip(&self.torque_noise)
+                    .zip(model.joints.iter().zip(&self.episode.randomization.kp_scales))
+                {
+                    let stiffness = j.stiffness * kp;
+                    if stiffness > 0.0 {
+                        *t += n / stiffness;
+                    }
+                }
+            }
+            self.sim.set_joint_targets(&self.noisy_targets)?;
+            self.sim.step();
+            for (sum, t) in self.torques.iter_mut().zip(self.sim.applied_torques()) {
+                *sum += t / config.sim.decimation as f64;
+            }
+        }
+        self.previous_targets.copy_from_slice(&self.targets);
+
+        self.episode.steps += 1;
+        let control_dt = config.sim.control_dt();
+        let episode_time = f64::from(self.episode.steps) * control_dt;
+        if let Some(at) = self.episode.next_push_s {
+            if episode_time >= at {
+                let dv = self.episode.randomization.sample_push(&mut self.rng);
+                self.sim.apply_root_push(dv)?;
+                self.episode.next_push_s = self.episode.randomization.push_interval_s.map(|i| at + i);
+            }
+        }
+
+        self.previous_qd.copy_from_slice(&self.state.qd);
+        self.state = self.sim.state();
+        if !self.state.is_finite() {
+            return Err(EnvError::NonFinite(format!(
+                "robot state of environment {}",
+                self.index
+            )));
+        }
+        self.keypoints = KeypointStates::from_state(model, &self.state);
+        let clip = &shared.library.clips()[self.episode.clip];
+        let motion_time = self.episode.start_time + episode_time;
+        let motion_ended = motion_time > clip.duration() && !clip.looping;
+        clip.sample_into(motion_time, &mut self.reference);
+
+        self.sim.ground_contact_forces(&mut self.body_forces);
+        self.foot_states.clear();
+        let poses = self.sim.body_poses();
+        let twists = self.sim.body_twists();
+        for &foot in &model.feet {
+            self.foot_states.push(FootState {
+                contact_force: self.body_forces[foot],
+                linear_velocity: twists[foot].linear,
+                rotation: poses[foot].rotation,
+                height: poses[foot].translation.z,
+            });
+        }
+        self.feet.update(
+            &self.foot_states,
+            config.rewards.limits.contact_threshold,
+            control_dt,
+            &mut self.foot_events,
+        );
+
+        let tracked = if shared.config.track_masked_keypoints_only {
+            &self.episode.mask
+        } else {
+            &shared.full_mask
+        };
+        let end = shared.termination.check(&TerminationInput {
+            root_rotation: self.state.root.rotation,
+            body_contact_forces: &self.body_forces,
+            robot_keypoints: &self.keypoints.positions,
+            reference_keypoints: &self.reference.keypoint_positions,
+            tracked,
+            episode_time_s: episode_time,
+            motion_ended,
+        })?;
+
+        let breakdown = shared.rewards.compute(
+            &RewardInput {
+                robot: &self.state,
+                previous_qd: &self.previous_qd,
+                robot_keypoints: self.keypoints.view(),
+                reference: &self.reference,
+                torques: &self.torques,
+                action: &self.action,
+                previous_action: &self.last_action,
+                feet: &self.foot_states,
+                foot_events: &self.foot_events,
+                terminated: end.failed(),
+                dt: control_dt,
+            },
+            penalty_scale,
+        )?;
+        self.output.reward = breakdown.total as f32;
+        for (dst, v) in self.output.reward_terms.iter_mut().zip(breakdown.weighted) {
+            *dst = v as f32;
+        }
+        self.output.terminated = end.terminated();
+        self.output.truncated = end.truncated();
+        self.episode.stats.record_step(&breakdown, control_dt);
+
+        self.last_action.copy_from_slice(&self.action);
+        shared.student.write_proprioception(&self.state, &mut self.proprio)?;
+        self.history.push(&self.proprio, &self.last_action)?;
+        if shared.masks.maybe_switch(&mut self.episode.mask, &mut self.rng) {
+            self.episode.stats.mode_switches += 1;
+        }
+        self.write_observations(shared)?;
+
+        if end.done() {
+            self.output.final_critic.copy_from_slice(&self.output.critic);
+            let mut stats = self.episode.stats.clone();
+            stats.finish(&end);
+            self.output.finished = Some(stats);
+            self.reset(shared)?;
+            self.write_observations(shared)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the observations of the current state (and reference) into the outputs.
+    fn write_observations(&mut self, shared: &Shared) -> Result<(), EnvError> {
+        let set = shared.config.observations;
+        let root = self.state.root;
+        let teacher_input = TeacherInput {
+            robot_root: &root,
+            robot: self.keypoints.view(),
+            reference: KeypointView::of_reference(&self.reference),
+            last_action: &self.last_action,
+        };
+        if set.teacher {
+            shared.teacher.write_teacher(&teacher_input, &mut self.output.teacher)?;
+        }
+        if set.critic {
+            let feet: Vec<DVec3> = shared.model.feet.iter().map(|&f| self.body_forces[f]).collect();
+            let privileged = PrivilegedInput {
+                randomization: &self.episode.randomization,
+                feet_contact_forces: &feet,
+                robot_root: &root,
+                root_linear_velocity: self.state.root_twist.linear,
+            };
+            shared
+                .teacher
+                .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
+        }
+        if set.student {
+            let input = StudentInput {
+                robot: &self.state,
+                reference: &self.reference,
+                mask: &self.episode.mask,
+                last_action: &self.last_action,
+                history: &self.history,
+            };
+            shared.student.write_student(&input, &mut self.output.student)?;
+            self.episode.obs_noise.apply(&mut self.output.student, &mut self.rng)?;
+        }
+        Ok(())
+    }
+
+    fn outputs_finite(&self) -> bool {
+        let o = &self.output;
+        o.reward.is_finite()
+            && o.teacher
+                .iter()
+                .chain(&o.critic)
+                .chain(&o.student)
+                .chain(&o.final_critic)
+                .all(|v| v.is_finite())
+    }
+
+    /// The robot state now (for recording and evaluation).
+    pub fn robot_state(&self) -> &RobotState {
+        &self.state
+    }
+
+    pub fn reference(&self) -> &MotionFrame {
+        &self.reference
+    }
+}

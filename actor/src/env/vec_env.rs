@@ -1,0 +1,214 @@
+//! Many environments stepped in parallel with rayon, their outputs gathered into flat buffers.
+
+use std::sync::Arc;
+
+use hover_core::command::{CommandLayout, CommandMask, MaskSampler};
+use hover_core::motion::MotionLibrary;
+use hover_core::obs::{StudentLayout, TeacherLayout};
+use hover_core::randomization::EpisodeRandomizer;
+use hover_core::reward::{PenaltyCurriculum, RewardFunction, NUM_REWARD_TERMS};
+use hover_core::robot::RobotModel;
+use hover_core::termination::TerminationCheck;
+use rayon::prelude::*;
+
+use super::config::EnvConfig;
+use super::slot::{Shared, Slot};
+use super::stats::EpisodeStats;
+use super::EnvError;
+
+/// The outputs of one step for all environments, row-major `[num_envs, len]`. Observations describe
+/// the state after the step — after the reset for environments whose episode ended.
+#[derive(Clone, Debug, Default)]
+pub struct StepBuffers {
+    pub teacher: Vec<f32>,
+    pub critic: Vec<f32>,
+    pub student: Vec<f32>,
+    /// Critic observations of the states the episodes ended in (zero where none ended).
+    pub final_critic: Vec<f32>,
+    pub rewards: Vec<f32>,
+    /// `[num_envs, NUM_REWARD_TERMS]` weighted terms.
+    pub reward_terms: Vec<f32>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    /// Episodes that ended in this step, with the index of their environment.
+    pub finished: Vec<(usize, EpisodeStats)>,
+}
+
+pub struct VecEnv {
+    shared: Shared,
+    slots: Vec<Slot>,
+    curriculum: PenaltyCurriculum,
+    buffers: StepBuffers,
+    non_finite_resets: u64,
+    steps: u64,
+}
+
+impl VecEnv {
+    pub fn new(model: &RobotModel, config: &EnvConfig, library: Arc<MotionLibrary>) -> Result<VecEnv, EnvError> {
+        if config.num_envs == 0 {
+            return Err(EnvError::Config {
+                field: "num_envs",
+                message: "must be at least 1".into(),
+            });
+        }
+        for (field, value) in [
+            ("action_scale", config.action_scale),
+            ("action_clip", config.action_clip),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(EnvError::Config {
+                    field,
+                    message: format!("{value} must be finite and positive"),
+                });
+            }
+        }
+        if library.is_empty() {
+            return Err(EnvError::NoMotions);
+        }
+        let command = CommandLayout::new(model);
+        let shared = Shared {
+            model: model.clone(),
+            config: config.clone(),
+            library,
+            teacher: TeacherLayout::new(model)?,
+            student: StudentLayout::new(model),
+            rewards: RewardFunction::new(&config.rewards, model)?,
+            termination: TerminationCheck::new(&config.termination, model)?,
+            masks: MaskSampler::new(&config.masks, &command)?,
+            randomizer: EpisodeRandomizer::new(&config.randomization, model)?,
+            full_mask: CommandMask::all(command.num_elements()),
+            command,
+        };
+        let slots = (0..config.num_envs)
+            .into_par_iter()
+            .map(|i| Slot::new(&shared, i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut env = VecEnv {
+            curriculum: PenaltyCurriculum::new(&config.penalty_curriculum)?,
+            shared,
+            slots,
+            buffers: StepBuffers::default(),
+            non_finite_resets: 0,
+            steps: 0,
+        };
+        env.gather();
+        Ok(env)
+    }
+
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn num_actions(&self) -> usize {
+        self.shared.model.num_joints()
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        &self.shared.model
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.shared.config
+    }
+
+    pub fn teacher_layout(&self) -> &TeacherLayout {
+        &self.shared.teacher
+    }
+
+    pub fn student_layout(&self) -> &StudentLayout {
+        &self.shared.student
+    }
+
+    pub fn command_layout(&self) -> &CommandLayout {
+        &self.shared.command
+    }
+
+    /// Outputs of the last step (or of the initial reset).
+    pub fn buffers(&self) -> &StepBuffers {
+        &self.buffers
+    }
+
+    /// Environments reset because a value went non-finite, since creation.
+    pub fn non_finite_resets(&self) -> u64 {
+        self.non_finite_resets
+    }
+
+    /// Policy steps taken (all environments together count one).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn penalty_curriculum(&self) -> &PenaltyCurriculum {
+        &self.curriculum
+    }
+
+    /// The command mask each environment's episode uses now.
+    pub fn masks(&self) -> Vec<CommandMask> {
+        self.slots.iter().map(|s| s.mask().clone()).collect()
+    }
+
+    /// One policy step of every environment; `actions` is `[num_envs, num_actions]`.
+    pub fn step(&mut self, actions: &[f32]) -> Result<&StepBuffers, EnvError> {
+        let na = self.num_actions();
+        let expected = self.slots.len() * na;
+        if actions.len() != expected {
+            return Err(EnvError::ActionShape {
+                expected,
+                num_envs: self.slots.len(),
+                num_actions: na,
+                got: actions.len(),
+            });
+        }
+        let penalty_scale = self.curriculum.scale();
+        let shared = &self.shared;
+        self.slots
+            .par_iter_mut()
+            .zip(actions.par_chunks(na))
+            .try_for_each(|(slot, action)| slot.step(shared, action, penalty_scale))?;
+        self.steps += 1;
+        self.gather();
+        let lengths: Vec<u32> = self.buffers.finished.iter().map(|(_, s)| s.length).collect();
+        if !lengths.is_empty() {
+            self.curriculum.on_episodes_ended(&lengths);
+        }
+        self.non_finite_resets += self.buffers.finished.iter().filter(|(_, s)| s.non_finite).count() as u64;
+        Ok(&self.buffers)
+    }
+
+    fn gather(&mut self) {
+        let b = &mut self.buffers;
+        b.teacher.clear();
+        b.critic.clear();
+        b.student.clear();
+        b.final_critic.clear();
+        b.rewards.clear();
+        b.reward_terms.clear();
+        b.terminated.clear();
+        b.truncated.clear();
+        b.finished.clear();
+        for (i, slot) in self.slots.iter().enumerate() {
+            let o = &slot.output;
+            b.teacher.extend_from_slice(&o.teacher);
+            b.critic.extend_from_slice(&o.critic);
+            b.student.extend_from_slice(&o.student);
+            b.final_critic.extend_from_slice(&o.final_critic);
+            b.rewards.push(o.reward);
+            b.reward_terms.extend_from_slice(&o.reward_terms);
+            b.terminated.push(o.terminated);
+            b.truncated.push(o.truncated);
+            if let Some(stats) = &o.finished {
+                b.finished.push((i, stats.clone()));
+            }
+        }
+        debug_assert_eq!(b.reward_terms.len(), self.slots.len() * NUM_REWARD_TERMS);
+    }
+
+    /// Read access to one environment, for recording and evaluation.
+    pub fn robot_state(&self, env: usize) -> &hover_core::state::RobotState {
+        self.slots[env].robot_state()
+    }
+
+    pub fn reference(&self, env: usize) -> &hover_core::state::MotionFrame {
+        self.slots[env].reference()
+    }
+}
