@@ -1,19 +1,22 @@
-//! The simulated H1 stands on fixed targets, its feet carry its weight, and falling onto the ground is
-//! reported as non-foot contact.
+//! The simulated H1 stands on fixed targets at its spawn height, its feet carry its weight, and lying on
+//! the ground is reported as non-foot contact.
 
 use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig};
-use hover_core::math::{DQuat, DVec3};
-use hover_core::robot::RobotModel;
+use hover_core::kinematics;
+use hover_core::math::{DQuat, DVec3, Pose};
+use hover_core::robot::{RobotModel, Shape};
 use hover_core::state::RobotState;
 
-/// Leg stiffness multiplier for fixed-target standing (the RL gains rely on a policy for balance).
-const STANDING_LEG_STIFFNESS_SCALE: f64 = 3.0;
-
+/// Fixed-target standing needs stiffer legs than the RL gains (a policy supplies the balance there):
+/// hips and knees ×5, damping ×3. The ankles need far more: their RL stiffness (20 N·m/rad) is a small
+/// fraction of the m·g·h ≈ 450 N·m/rad that holds a rigid inverted pendulum over the feet, and at ×15
+/// the robot leans onto its toes and falls within 3 s; ×40 (800 N·m/rad, still clamped to 40 N·m) holds.
 fn standing_params(model: &RobotModel) -> PhysicsParams {
     let mut params = PhysicsParams::nominal(model);
     for (j, joint) in model.joints.iter().enumerate() {
         if joint.lower_body {
-            params.stiffness_scales[j] = STANDING_LEG_STIFFNESS_SCALE;
+            params.stiffness_scales[j] = if joint.name.contains("ankle") { 40.0 } else { 5.0 };
+            params.damping_scales[j] = 3.0;
         }
     }
     params
@@ -21,6 +24,28 @@ fn standing_params(model: &RobotModel) -> PhysicsParams {
 
 fn tilt(rotation: DQuat) -> f64 {
     (rotation * DVec3::Z).dot(DVec3::Z).clamp(-1.0, 1.0).acos()
+}
+
+#[test]
+fn spawn_height_puts_the_lowest_foot_point_on_the_ground() {
+    let model = RobotModel::h1();
+    let state = RobotState::default_standing(&model);
+    let poses = kinematics::body_poses(&model, &state.root, &state.q);
+    let mut lowest = f64::INFINITY;
+    for &foot in &model.feet {
+        for collision in &model.bodies[foot].collisions {
+            let Shape::Box { half_extents: h } = collision.shape else {
+                continue;
+            };
+            let frame = poses[foot].compose(&collision.origin);
+            for corner in 0..8 {
+                let sign = |bit: usize| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
+                let local = DVec3::new(sign(0) * h.x, sign(1) * h.y, sign(2) * h.z);
+                lowest = lowest.min(frame.transform_point(local).z);
+            }
+        }
+    }
+    assert!(lowest.abs() < 1e-3, "lowest foot corner at {lowest} m");
 }
 
 #[test]
@@ -32,22 +57,18 @@ fn stands_ten_seconds_on_fixed_default_targets() {
     let targets = model.default_q();
     let steps = (10.0 / config.control_dt()).round() as usize;
     let (mut worst_height, mut worst_tilt) = (0.0f64, 0.0f64);
-    for step in 0..steps {
+    let mut vertical_force = 0.0;
+    for _ in 0..steps {
         sim.step_control(&targets).unwrap();
         let root = sim.state().root;
         worst_height = worst_height.max((root.translation.z - start).abs());
         worst_tilt = worst_tilt.max(tilt(root.rotation));
-        if step % 50 == 0 {
-            eprintln!(
-                "t={:.2}s z={:.4} tilt={:.3}°",
-                step as f64 * config.control_dt(),
-                root.translation.z,
-                tilt(root.rotation).to_degrees()
-            );
-        }
+        vertical_force += sim.foot_contact_forces().iter().map(|f| f.z).sum::<f64>() / steps as f64;
+        assert!(!sim.non_foot_ground_contact(), "only the feet touch the ground");
     }
+    let weight = model.total_mass() * config.gravity;
     eprintln!(
-        "spawn {start:.4} m, worst height change {worst_height:.4} m, worst tilt {:.3}°",
+        "spawn {start:.4} m, worst height change {worst_height:.4} m, worst tilt {:.3}°, mean foot force {vertical_force:.1} N (weight {weight:.1} N)",
         worst_tilt.to_degrees()
     );
     assert!(worst_height < 0.02, "pelvis height moved {worst_height} m");
@@ -56,5 +77,68 @@ fn stands_ten_seconds_on_fixed_default_targets() {
         "pelvis tilted {}°",
         worst_tilt.to_degrees()
     );
-    assert!(!sim.non_foot_ground_contact(), "only the feet touch the ground");
+    assert!(
+        (vertical_force - weight).abs() < 0.02 * weight,
+        "the feet carry {vertical_force} N of {weight} N"
+    );
+}
+
+#[test]
+fn lying_on_the_ground_is_non_foot_contact() {
+    let model = RobotModel::h1();
+    let mut sim = RobotSim::new(&model, &SimConfig::default(), &PhysicsParams::nominal(&model)).unwrap();
+    let mut state = RobotState::default_standing(&model);
+    // On its back, the pelvis 12 cm above the ground.
+    state.root = Pose::new(
+        DVec3::new(0.0, 0.0, 0.12),
+        DQuat::from_rotation_y(-std::f64::consts::FRAC_PI_2),
+    );
+    sim.reset(&state).unwrap();
+    for _ in 0..25 {
+        sim.step_control(&model.default_q()).unwrap();
+    }
+    let touching = sim.non_foot_ground_contacts();
+    assert!(sim.non_foot_ground_contact());
+    assert!(
+        !touching.is_empty() && touching.iter().all(|b| !model.feet.contains(b)),
+        "{touching:?}"
+    );
+}
+
+/// Linear momentum of the robot from the simulator's body twists and the model's centres of mass.
+fn momentum(model: &RobotModel, sim: &RobotSim) -> DVec3 {
+    let poses = sim.body_poses();
+    let twists = sim.body_twists();
+    model
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| {
+            let arm = poses[b].rotation * body.inertial.center_of_mass;
+            (twists[b].linear + twists[b].angular.cross(arm)) * body.inertial.mass
+        })
+        .sum()
+}
+
+#[test]
+fn foot_forces_equal_the_momentum_change_of_the_robot() {
+    let model = RobotModel::h1();
+    let config = SimConfig::default();
+    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    // Landing while sliding diagonally, so that friction acts along both horizontal axes.
+    let mut state = RobotState::default_standing(&model);
+    state.root_twist.linear = DVec3::new(0.7, -0.4, 0.0);
+    sim.reset(&state).unwrap();
+    let gravity = DVec3::new(0.0, 0.0, -config.gravity) * model.total_mass();
+    let mut worst = 0.0f64;
+    for _ in 0..60 {
+        let before = momentum(&model, &sim);
+        sim.step();
+        let external = (momentum(&model, &sim) - before) / config.dt - gravity;
+        let feet: DVec3 = sim.foot_contact_forces().iter().sum();
+        let error = (external - feet).length() / external.length().max(50.0);
+        worst = worst.max(error);
+        assert!(error < 0.05, "{external} vs {feet}");
+    }
+    eprintln!("worst relative mismatch {worst:.4}");
 }

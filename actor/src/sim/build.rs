@@ -163,7 +163,7 @@ pub fn com_offset(body: usize, torso: usize, params: &PhysicsParams) -> DVec3 {
 /// The body's mass properties with its mass (and inertia) scaled and its centre of mass shifted.
 pub fn mass_properties(body: &Body, mass_scale: f64, com_offset: DVec3) -> Result<MassProperties, SimError> {
     let inertial = &body.inertial;
-    if !(inertial.mass > 0.0) {
+    if inertial.mass.is_nan() || inertial.mass <= 0.0 {
         return Err(SimError::Model(format!("body '{}' has no mass", body.name)));
     }
     let inertia: DMat3 = inertial.inertia * mass_scale;

@@ -217,18 +217,23 @@ impl RobotSim {
             .collect()
     }
 
-    /// Sets the PD position targets (model joint order). Targets beyond the joint limits are allowed (the
-    /// limit constraint holds the joint); non-finite targets are refused and the previous ones kept.
+    /// Sets the PD position targets (model joint order). Targets beyond a joint's limits are clamped to
+    /// them: a PD drive into a hard stop only loads the stop, and with 4 PGS iterations the motor would
+    /// win over the limit constraint by a few centi-radians. Non-finite targets are refused and the
+    /// previous ones kept.
     pub fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
         check_len("targets", targets, self.model.num_joints())?;
         if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
             return Err(SimError::NotFinite { what: "targets", index });
         }
-        self.targets.copy_from_slice(targets);
+        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
+            *target = requested.clamp(joint.lower, joint.upper);
+        }
         self.update_motors();
         Ok(())
     }
 
+    /// The targets in force, clamped to the joint limits.
     pub fn joint_targets(&self) -> &[f64] {
         &self.targets
     }

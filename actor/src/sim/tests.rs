@@ -70,12 +70,21 @@ fn reported_motor_torques_match_the_solver_velocity_change() {
             let (observed, predicted) = motor_velocity_change(&model, &mut sim);
             let error = (&observed - &predicted).norm() as f64 / (observed.norm() as f64).max(1e-6);
 
-            eprintln!("pgs {pgs_iterations}: relative error {error:.2e}, |Δv| {:.3}", observed.norm());
+            eprintln!(
+                "pgs {pgs_iterations}: relative error {error:.2e}, |Δv| {:.3}",
+                observed.norm()
+            );
             errors.push(error);
         }
         errors.sort_by(f64::total_cmp);
         let (median, worst) = (errors[errors.len() / 2], errors[errors.len() - 1]);
-        assert!(median < median_bound, "{pgs_iterations} PGS iterations: median error {median}");
-        assert!(worst < worst_bound, "{pgs_iterations} PGS iterations: worst error {worst}");
+        assert!(
+            median < median_bound,
+            "{pgs_iterations} PGS iterations: median error {median}"
+        );
+        assert!(
+            worst < worst_bound,
+            "{pgs_iterations} PGS iterations: worst error {worst}"
+        );
     }
 }

@@ -1,0 +1,123 @@
+//! Actuation contracts: torques stay within the effort limits and joints within their limits, whatever the
+//! targets, for both actuator models.
+
+use hover_actor::sim::{Actuator, PhysicsParams, RobotSim, SimConfig};
+use hover_core::robot::RobotModel;
+use hover_core::state::RobotState;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Random targets up to 0.5 rad beyond each joint's limits, held for 0.2 s each, for 4 s, robot hanging
+/// 0.3 m above the ground and falling onto it.
+fn drive_beyond_limits(actuator: Actuator, mut check: impl FnMut(&RobotModel, &RobotSim)) {
+    let model = RobotModel::h1();
+    let config = SimConfig {
+        actuator,
+        ..SimConfig::default()
+    };
+    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    let mut state = RobotState::default_standing(&model);
+    state.root.translation.z += 0.3;
+    sim.reset(&state).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..20 {
+        let targets: Vec<f64> = model
+            .joints
+            .iter()
+            .map(|j| rng.random_range(j.lower - 0.5..j.upper + 0.5))
+            .collect();
+        for _ in 0..10 {
+            sim.set_joint_targets(&targets).unwrap();
+            for _ in 0..config.decimation {
+                sim.step();
+                check(&model, &sim);
+            }
+        }
+    }
+}
+
+fn torques_within_effort(actuator: Actuator) {
+    let mut saturated = 0;
+    drive_beyond_limits(actuator, |model, sim| {
+        for (tau, joint) in sim.applied_torques().iter().zip(&model.joints) {
+            assert!(
+                tau.is_finite() && tau.abs() <= joint.effort,
+                "{}: {tau} N·m",
+                joint.name
+            );
+            saturated += (tau.abs() == joint.effort) as usize;
+        }
+    });
+    // The drive is hard enough to reach the limits: otherwise this test would prove nothing.
+    assert!(saturated > 100, "only {saturated} saturated samples");
+}
+
+#[test]
+fn applied_torques_never_exceed_effort_limits_implicit_motor() {
+    torques_within_effort(Actuator::ImplicitMotor);
+}
+
+#[test]
+fn applied_torques_never_exceed_effort_limits_explicit_pd() {
+    torques_within_effort(Actuator::ExplicitPd);
+}
+
+#[test]
+fn joint_limits_hold_when_targets_exceed_them() {
+    // Rapier enables a limit constraint once a joint is past its limit at a step start, so a joint
+    // whipping at q̇ overshoots by about q̇·dt before the stop acts (0.09 rad at 17 rad/s measured here),
+    // and 4 PGS iterations take a few steps to push it back.
+    const HARD_BOUND: f64 = 0.1;
+    const SOFT_BOUND: f64 = 0.02;
+    let (mut worst, mut beyond_soft, mut samples) = (0.0f64, 0usize, 0usize);
+    drive_beyond_limits(Actuator::ImplicitMotor, |model, sim| {
+        for (q, joint) in sim.state().q.iter().zip(&model.joints) {
+            let excess = (joint.lower - q).max(q - joint.upper).max(0.0);
+            worst = worst.max(excess);
+            beyond_soft += (excess > SOFT_BOUND) as usize;
+            samples += 1;
+            assert!(
+                excess <= HARD_BOUND,
+                "{}: q = {q} outside [{}, {}]",
+                joint.name,
+                joint.lower,
+                joint.upper
+            );
+        }
+    });
+    let fraction = beyond_soft as f64 / samples as f64;
+    eprintln!(
+        "worst limit overshoot {worst:.4} rad; {:.3} % of samples beyond {SOFT_BOUND} rad",
+        100.0 * fraction
+    );
+    assert!(
+        fraction < 0.005,
+        "{} % of samples beyond {SOFT_BOUND} rad",
+        100.0 * fraction
+    );
+}
+
+#[test]
+fn explicit_pd_reports_the_clamped_pd_law_of_the_step_start() {
+    let model = RobotModel::h1();
+    let config = SimConfig {
+        actuator: Actuator::ExplicitPd,
+        ..SimConfig::default()
+    };
+    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    let targets: Vec<f64> = model.joints.iter().map(|j| j.upper).collect();
+    sim.set_joint_targets(&targets).unwrap();
+    for _ in 0..5 {
+        let before = sim.state();
+        sim.step();
+        for (j, joint) in model.joints.iter().enumerate() {
+            let law = joint.stiffness * (targets[j] - before.q[j]) - joint.damping * before.qd[j];
+            let expected = law.clamp(-joint.effort, joint.effort);
+            assert!(
+                (sim.applied_torques()[j] - expected).abs() < 1e-3 * joint.effort.max(1.0),
+                "{}",
+                joint.name
+            );
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! Determinism contracts: the same state and actions give bit-identical trajectories, and a reset
+//! simulator steps exactly as a fresh one.
+
+use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig};
+use hover_core::robot::RobotModel;
+use hover_core::state::RobotState;
+
+fn state_bits(state: &RobotState) -> Vec<u64> {
+    let t = state.root.translation;
+    let r = state.root.rotation;
+    let (l, a) = (state.root_twist.linear, state.root_twist.angular);
+    [t.x, t.y, t.z, r.x, r.y, r.z, r.w, l.x, l.y, l.z, a.x, a.y, a.z]
+        .iter()
+        .chain(&state.q)
+        .chain(&state.qd)
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+/// A fixed action sequence: each joint swings about its default at its own frequency.
+fn targets(model: &RobotModel, step: usize) -> Vec<f64> {
+    model
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| joint.default_position + 0.25 * (step as f64 * 0.05 * (1.0 + j as f64 * 0.1)).sin())
+        .collect()
+}
+
+fn trajectory(sim: &mut RobotSim, model: &RobotModel, steps: usize) -> Vec<Vec<u64>> {
+    (0..steps)
+        .map(|step| {
+            sim.step_control(&targets(model, step)).unwrap();
+            let mut bits = state_bits(&sim.state());
+            bits.extend(sim.applied_torques().iter().map(|t| t.to_bits()));
+            bits.extend(
+                sim.foot_contact_forces()
+                    .iter()
+                    .flat_map(|f| f.to_array())
+                    .map(f64::to_bits),
+            );
+            bits
+        })
+        .collect()
+}
+
+#[test]
+fn same_state_and_actions_give_bit_identical_trajectories() {
+    let model = RobotModel::h1();
+    let params = PhysicsParams::nominal(&model);
+    let mut a = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
+    let mut b = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
+    assert_eq!(trajectory(&mut a, &model, 150), trajectory(&mut b, &model, 150));
+}
+
+#[test]
+fn reset_simulator_steps_exactly_as_a_fresh_one() {
+    let model = RobotModel::h1();
+    let params = PhysicsParams::nominal(&model);
+    let mut used = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
+    trajectory(&mut used, &model, 60);
+    used.reset(&RobotState::default_standing(&model)).unwrap();
+    used.set_joint_targets(&model.default_q()).unwrap();
+    let mut fresh = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
+    assert_eq!(trajectory(&mut used, &model, 100), trajectory(&mut fresh, &model, 100));
+}
