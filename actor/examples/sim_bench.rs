@@ -266,7 +266,7 @@ fn main() -> Result<()> {
 
     println!();
     println!(
-        "{:<34} {:>10} {:>12} {:>11} {:>14} {:>12} {:>12}",
+        "{:<34} {:>10} {:>12} {:>11} {:>14} {:>12} {:>12} {:>12}",
         "settings", "steps/s", "stand Δz", "stand Δxy", "stand z-mj", "wave z-mj", "wave q-mj", "air q-mj"
     );
     let variants: Vec<(&str, SimConfig)> = vec![
