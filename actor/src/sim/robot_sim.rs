@@ -42,7 +42,9 @@ pub struct RobotSim {
     damping: Vec<f64>,
     targets: Vec<f64>,
     torques: Vec<f64>,
+    /// Joint positions and velocities at the start of the current physics step (reused buffers).
     q_before: Vec<f64>,
+    qd_before: Vec<f64>,
 }
 
 impl RobotSim {
@@ -92,6 +94,7 @@ impl RobotSim {
             targets: model.default_q(),
             torques: vec![0.0; n],
             q_before: vec![0.0; n],
+            qd_before: vec![0.0; n],
         };
         sim.update_gains();
         sim.set_state(&RobotState::default_standing(model))?;
@@ -206,15 +209,25 @@ impl RobotSim {
 
     /// Joint angles in model order.
     pub fn joint_positions(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.model.num_joints()];
+        self.read_joint_positions(&mut q);
+        q
+    }
+
+    fn read_joint_positions(&self, q: &mut [f64]) {
         let mb = self.multibody();
-        self.model
-            .joints
-            .iter()
-            .map(|j| {
-                mb.link(self.links[j.body])
-                    .map_or(0.0, |l| l.joint().coords()[REVOLUTE_COORD] as f64)
-            })
-            .collect()
+        for (value, joint) in q.iter_mut().zip(&self.model.joints) {
+            *value = mb
+                .link(self.links[joint.body])
+                .map_or(0.0, |l| l.joint().coords()[REVOLUTE_COORD] as f64);
+        }
+    }
+
+    fn read_joint_velocities(&self, qd: &mut [f64]) {
+        let v = self.multibody().generalized_velocity();
+        for (value, &dof) in qd.iter_mut().zip(&self.dofs) {
+            *value = v[dof] as f64;
+        }
     }
 
     /// Sets the PD position targets (model joint order). Targets beyond a joint's limits are clamped to
@@ -240,11 +253,12 @@ impl RobotSim {
 
     /// One physics step of `config.dt`.
     pub fn step(&mut self) {
-        let q = self.joint_positions();
-        self.q_before.copy_from_slice(&q);
-        let velocities_before = self.joint_velocities();
+        let (mut q, mut qd) = (std::mem::take(&mut self.q_before), std::mem::take(&mut self.qd_before));
+        self.read_joint_positions(&mut q);
+        self.read_joint_velocities(&mut qd);
+        (self.q_before, self.qd_before) = (q, qd);
         if self.config.actuator == Actuator::ExplicitPd {
-            self.apply_explicit_pd(&velocities_before);
+            self.apply_explicit_pd();
         }
         self.world.step();
         if self.config.actuator == Actuator::ImplicitMotor {
@@ -346,11 +360,6 @@ impl RobotSim {
             .map_or(Pose::IDENTITY, |l| convert::dpose(l.local_to_world()))
     }
 
-    fn joint_velocities(&self) -> Vec<f64> {
-        let v = self.multibody().generalized_velocity();
-        self.dofs.iter().map(|&d| v[d] as f64).collect()
-    }
-
     pub(super) fn multibody(&self) -> &Multibody {
         &self.world.multibody_joints[self.multibody]
     }
@@ -389,22 +398,23 @@ impl RobotSim {
 
     /// The law the force-based motor converges to, from the step's start position and end velocity.
     fn update_implicit_torques(&mut self) {
-        let v = self.joint_velocities();
+        let v = self.world.multibody_joints[self.multibody].generalized_velocity();
         let dt = self.config.dt;
         for (j, joint) in self.model.joints.iter().enumerate() {
             let (kp, kd) = (self.stiffness[j], self.damping[j]);
-            let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * v[j];
+            let velocity_after = v[self.dofs[j]] as f64;
+            let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * velocity_after;
             self.torques[j] = tau.clamp(-joint.effort, joint.effort);
         }
     }
 
     /// Explicit PD from the step's start state, applied as a couple on each joint's child and parent.
-    fn apply_explicit_pd(&mut self, qd: &[f64]) {
+    fn apply_explicit_pd(&mut self) {
         for &handle in &self.bodies {
             self.world.bodies[handle].reset_torques(false);
         }
         for (j, joint) in self.model.joints.iter().enumerate() {
-            let tau = self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * qd[j];
+            let tau = self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
             let tau = tau.clamp(-joint.effort, joint.effort);
             self.torques[j] = tau;
             let child = joint.body;
