@@ -47,7 +47,7 @@ def gain(table, joint):
     return matches[0]
 
 
-def build_mjcf(urdf_path, robot, scales, dt):
+def build_mjcf(urdf_path, robot, scales, dt, integrator="implicitfast"):
     urdf = ET.parse(urdf_path).getroot()
     links = {l.get("name"): l for l in urdf.findall("link")}
     joints = urdf.findall("joint")
@@ -60,7 +60,7 @@ def build_mjcf(urdf_path, robot, scales, dt):
 
     mj = ET.Element("mujoco", model=robot["name"])
     ET.SubElement(mj, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    ET.SubElement(mj, "option", timestep=str(dt), integrator="implicitfast")
+    ET.SubElement(mj, "option", timestep=str(dt), integrator=integrator)
     world = ET.SubElement(mj, "worldbody")
     ET.SubElement(world, "geom", name="ground", type="plane", size="0 0 1", contype="1", conaffinity="1",
                   friction="1 0.005 0.0001")
@@ -122,13 +122,14 @@ def main():
     ap.add_argument("--robot", required=True, help="the robot's TOML file")
     ap.add_argument("--scenario", required=True, help="JSON file written by sim_bench")
     ap.add_argument("--steps", type=int, default=20000, help="physics steps timed")
+    ap.add_argument("--integrator", default="implicitfast", help="MuJoCo integrator (Euler, implicitfast, RK4, ...)")
     args = ap.parse_args()
     with open(args.robot, "rb") as f:
         robot = tomllib.load(f)
     with open(args.scenario) as f:
         scenario = json.load(f)
     urdf_path = str(__import__("pathlib").Path(args.robot).parent / robot["urdf"])
-    xml = build_mjcf(urdf_path, robot, scenario["scales"], scenario["dt"])
+    xml = build_mjcf(urdf_path, robot, scenario["scales"], scenario["dt"], args.integrator)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     decimation = scenario["decimation"]
@@ -161,6 +162,7 @@ def main():
     elapsed = time.perf_counter() - start
     print(json.dumps({
         "mujoco_version": mujoco.__version__,
+        "integrator": args.integrator,
         "nbody": model.nbody, "ngeom": model.ngeom, "nv": model.nv, "mass": float(sum(model.body_mass)),
         "steps_per_second": args.steps / elapsed,
         "trajectories": trajectories,

@@ -2,7 +2,8 @@
 //! physics steps per second (1 world on 1 thread; N worlds on all cores), and fidelity figures for a set
 //! of solver settings (standing drift, trajectory difference to MuJoCo under a fixed action sequence).
 //!
-//! `cargo run --release -p hover-actor --example sim_bench [-- --quick]`. MuJoCo comes from
+//! `cargo run --release -p hover-actor --example sim_bench [-- --quick] [--mujoco-integrator NAME]`
+//! (MuJoCo's integrator, `implicitfast` by default). MuJoCo comes from
 //! `scripts/setup-bench.sh` (or `HOVER_BENCH_PYTHON`); without it the MuJoCo columns are skipped.
 
 use std::path::{Path, PathBuf};
@@ -188,6 +189,7 @@ fn run_mujoco(
     params: &PhysicsParams,
     scenario: &[(&str, Vec<Vec<f64>>)],
     steps: usize,
+    integrator: &str,
 ) -> Result<Value> {
     let python = bench_python().context("no MuJoCo: run scripts/setup-bench.sh (or set HOVER_BENCH_PYTHON)")?;
     let file = std::env::temp_dir().join(format!("hover-sim-bench-{}.json", std::process::id()));
@@ -205,7 +207,7 @@ fn run_mujoco(
         .arg(MUJOCO_SCRIPT)
         .args(["--robot", ROBOT_TOML, "--scenario"])
         .arg(&file)
-        .args(["--steps", &steps.to_string()])
+        .args(["--steps", &steps.to_string(), "--integrator", integrator])
         .output()
         .with_context(|| format!("running {}", python.display()))?;
     let _ = std::fs::remove_file(&file);
@@ -220,14 +222,20 @@ fn opt(v: Option<f64>, scale: f64, decimals: usize, unit: &str) -> String {
 }
 
 fn main() -> Result<()> {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let integrator = args
+        .iter()
+        .position(|a| a == "--mujoco-integrator")
+        .and_then(|i| args.get(i + 1))
+        .map_or("implicitfast", String::as_str);
     let steps = if quick { 2_000 } else { 20_000 };
     let model = RobotModel::h1();
     let params = standing_params(&model);
     let base = SimConfig::default();
     let scenario = scenarios(&model, base.control_dt());
 
-    let mujoco = match run_mujoco(&base, &params, &scenario, steps) {
+    let mujoco = match run_mujoco(&base, &params, &scenario, steps, integrator) {
         Ok(v) => Some(v),
         Err(e) => {
             eprintln!("MuJoCo skipped: {e:#}");
@@ -257,7 +265,7 @@ fn main() -> Result<()> {
     );
     if let (Some(m), Some(v)) = (mujoco_speed, mujoco.as_ref()) {
         println!(
-            "mujoco {} 1 world, 1 thread:   {m:>9.0} steps/s ({:.1} µs/step)",
+            "mujoco {} ({integrator}) 1 world, 1 thread: {m:>9.0} steps/s ({:.1} µs/step)",
             v["mujoco_version"].as_str().unwrap_or("?"),
             1e6 / m
         );
