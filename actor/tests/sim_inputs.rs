@@ -40,6 +40,9 @@ fn wrong_lengths_and_non_finite_values_are_refused() {
         sim.set_state(&state),
         Err(SimError::NotFinite { what: "state", .. })
     ));
+    let mut state = before.clone();
+    state.root.rotation = hover_core::math::DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    assert!(matches!(sim.set_state(&state), Err(SimError::ZeroRotation)));
     assert!(sim.apply_root_push(DVec3::new(f64::NAN, 0.0, 0.0)).is_err());
     assert_eq!(sim.state(), before);
 }

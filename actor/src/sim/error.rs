@@ -19,6 +19,9 @@ pub enum SimError {
         expected: usize,
         got: usize,
     },
+    /// The state's root rotation is a zero quaternion.
+    #[error("state.root.rotation: a zero quaternion is no rotation")]
+    ZeroRotation,
     /// An input holds a NaN or an infinity.
     #[error("{what}: {index}-th value is not finite")]
     NotFinite { what: &'static str, index: usize },

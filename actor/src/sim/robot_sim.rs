@@ -157,6 +157,9 @@ impl RobotSim {
                 index: first_non_finite(state),
             });
         }
+        if state.root.rotation.length() < 1e-6 {
+            return Err(SimError::ZeroRotation);
+        }
         let root = Pose::new(state.root.translation, state.root.rotation.normalize());
         self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
         let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
