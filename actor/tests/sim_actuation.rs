@@ -9,7 +9,12 @@ use rand_chacha::ChaCha8Rng;
 
 /// Random targets up to 0.5 rad beyond each joint's limits, held for 0.2 s each, for 4 s, robot hanging
 /// 0.3 m above the ground and falling onto it.
-fn drive_beyond_limits(actuator: Actuator, mut check: impl FnMut(&RobotModel, &RobotSim)) {
+fn drive_beyond_limits(actuator: Actuator, check: impl FnMut(&RobotModel, &RobotSim)) {
+    drive_beyond_limits_with_noise(actuator, 0.0, check)
+}
+
+/// As [`drive_beyond_limits`], with torque offsets drawn up to `noise · effort` at each control step.
+fn drive_beyond_limits_with_noise(actuator: Actuator, noise: f64, mut check: impl FnMut(&RobotModel, &RobotSim)) {
     let model = RobotModel::h1();
     let config = SimConfig {
         actuator,
@@ -28,6 +33,14 @@ fn drive_beyond_limits(actuator: Actuator, mut check: impl FnMut(&RobotModel, &R
             .collect();
         for _ in 0..10 {
             sim.set_joint_targets(&targets).unwrap();
+            if noise > 0.0 {
+                let offsets: Vec<f64> = model
+                    .joints
+                    .iter()
+                    .map(|j| rng.random_range(-noise..noise) * j.effort)
+                    .collect();
+                sim.set_joint_torque_offsets(&offsets).unwrap();
+            }
             for _ in 0..config.decimation {
                 sim.step();
                 check(&model, &sim);
@@ -36,9 +49,9 @@ fn drive_beyond_limits(actuator: Actuator, mut check: impl FnMut(&RobotModel, &R
     }
 }
 
-fn torques_within_effort(actuator: Actuator) {
+fn torques_within_effort(actuator: Actuator, noise: f64) {
     let mut saturated = 0;
-    drive_beyond_limits(actuator, |model, sim| {
+    drive_beyond_limits_with_noise(actuator, noise, |model, sim| {
         for (tau, joint) in sim.applied_torques().iter().zip(&model.joints) {
             assert!(
                 tau.is_finite() && tau.abs() <= joint.effort,
@@ -54,12 +67,51 @@ fn torques_within_effort(actuator: Actuator) {
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_implicit_motor() {
-    torques_within_effort(Actuator::ImplicitMotor);
+    torques_within_effort(Actuator::ImplicitMotor, 0.0);
+}
+
+#[test]
+fn applied_torques_never_exceed_effort_limits_with_torque_noise() {
+    torques_within_effort(Actuator::ImplicitMotor, 0.5);
+    torques_within_effort(Actuator::ExplicitPd, 0.5);
+}
+
+#[test]
+fn a_torque_offset_drives_a_joint_without_gains() {
+    let model = RobotModel::h1();
+    let config = SimConfig {
+        gravity: 0.0,
+        ..SimConfig::default()
+    };
+    let mut params = PhysicsParams::nominal(&model);
+    params.stiffness_scales.fill(0.0);
+    params.damping_scales.fill(0.0);
+    let mut sim = RobotSim::new(&model, &config, &params).unwrap();
+    let elbow = model.joint_index("left_elbow").unwrap();
+    let mut offsets = vec![0.0; model.num_joints()];
+    offsets[elbow] = 2.0;
+    sim.set_joint_torque_offsets(&offsets).unwrap();
+    for _ in 0..10 {
+        sim.step();
+        assert_eq!(sim.applied_torques()[elbow], 2.0);
+    }
+    let qd = sim.state().qd[elbow];
+    assert!(qd > 0.5, "the elbow turns with the offset: {qd} rad/s");
+    offsets[elbow] = 0.0;
+    sim.set_joint_torque_offsets(&offsets).unwrap();
+    let before = sim.state().qd[elbow];
+    for _ in 0..10 {
+        sim.step();
+    }
+    assert!(
+        (sim.state().qd[elbow] - before).abs() < 0.5 * before.abs(),
+        "it coasts once the offset is gone"
+    );
 }
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_explicit_pd() {
-    torques_within_effort(Actuator::ExplicitPd);
+    torques_within_effort(Actuator::ExplicitPd, 0.0);
 }
 
 #[test]

@@ -45,6 +45,8 @@ pub struct RobotSim {
     /// Joint positions and velocities at the start of the current physics step (reused buffers).
     q_before: Vec<f64>,
     qd_before: Vec<f64>,
+    /// Extra torque per joint added outside the PD law (domain-randomised torque noise).
+    torque_offsets: Vec<f64>,
 }
 
 impl RobotSim {
@@ -95,6 +97,7 @@ impl RobotSim {
             torques: vec![0.0; n],
             q_before: vec![0.0; n],
             qd_before: vec![0.0; n],
+            torque_offsets: vec![0.0; n],
         };
         sim.update_gains();
         sim.set_state(&RobotState::default_standing(model))?;
@@ -249,6 +252,29 @@ impl RobotSim {
         Ok(())
     }
 
+    /// Sets an extra torque per joint (N·m, model joint order) added to the PD law from the next step on,
+    /// for torque noise. Each offset is clamped to ±effort, and the motor's own bound shrinks to
+    /// `effort − |offset|`, so the applied total stays within the effort limit.
+    pub fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
+        check_len("torque offsets", offsets, self.model.num_joints())?;
+        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NotFinite {
+                what: "torque offsets",
+                index,
+            });
+        }
+        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
+            *offset = requested.clamp(-joint.effort, joint.effort);
+        }
+        if self.torque_offsets.iter().all(|&t| t == 0.0) {
+            for &handle in &self.bodies {
+                self.world.bodies[handle].reset_torques(false);
+            }
+        }
+        self.update_motors();
+        Ok(())
+    }
+
     /// The targets in force, clamped to the joint limits.
     pub fn joint_targets(&self) -> &[f64] {
         &self.targets
@@ -260,8 +286,20 @@ impl RobotSim {
         self.read_joint_positions(&mut q);
         self.read_joint_velocities(&mut qd);
         (self.q_before, self.qd_before) = (q, qd);
-        if self.config.actuator == Actuator::ExplicitPd {
-            self.apply_explicit_pd();
+        match self.config.actuator {
+            Actuator::ExplicitPd => {
+                for (j, joint) in self.model.joints.iter().enumerate() {
+                    let pd =
+                        self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
+                    self.torques[j] = (pd + self.torque_offsets[j]).clamp(-joint.effort, joint.effort);
+                }
+                self.apply_joint_couples(false);
+            }
+            Actuator::ImplicitMotor => {
+                if self.torque_offsets.iter().any(|&t| t != 0.0) {
+                    self.apply_joint_couples(true);
+                }
+            }
         }
         self.world.step();
         if self.config.actuator == Actuator::ImplicitMotor {
@@ -387,8 +425,11 @@ impl RobotSim {
             let Some(link) = mb.link_mut(self.links[joint.body]) else {
                 continue;
             };
-            let (kp, kd, max_force) = if implicit {
-                (self.stiffness[j], self.damping[j], joint.effort)
+            // A motor without gains would be a velocity lock (a brake up to its bound): switch it off.
+            let has_gains = self.stiffness[j] > 0.0 || self.damping[j] > 0.0;
+            let (kp, kd, max_force) = if implicit && has_gains {
+                let bound = joint.effort - self.torque_offsets[j].abs();
+                (self.stiffness[j], self.damping[j], bound.max(0.0))
             } else {
                 (0.0, 0.0, 0.0)
             };
@@ -407,19 +448,29 @@ impl RobotSim {
             let (kp, kd) = (self.stiffness[j], self.damping[j]);
             let velocity_after = v[self.dofs[j]] as f64;
             let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * velocity_after;
-            self.torques[j] = tau.clamp(-joint.effort, joint.effort);
+            let offset = self.torque_offsets[j];
+            let has_gains = kp > 0.0 || kd > 0.0;
+            let bound = if has_gains {
+                (joint.effort - offset.abs()).max(0.0)
+            } else {
+                0.0
+            };
+            self.torques[j] = tau.clamp(-bound, bound) + offset;
         }
     }
 
-    /// Explicit PD from the step's start state, applied as a couple on each joint's child and parent.
-    fn apply_explicit_pd(&mut self) {
+    /// Applies, as a couple on each joint's child and parent, `self.torques` (explicit PD) or only the
+    /// torque offsets (`offsets_only`, the implicit motor adding its own torque in the solver).
+    fn apply_joint_couples(&mut self, offsets_only: bool) {
         for &handle in &self.bodies {
             self.world.bodies[handle].reset_torques(false);
         }
         for (j, joint) in self.model.joints.iter().enumerate() {
-            let tau = self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
-            let tau = tau.clamp(-joint.effort, joint.effort);
-            self.torques[j] = tau;
+            let tau = if offsets_only {
+                self.torque_offsets[j]
+            } else {
+                self.torques[j]
+            };
             let child = joint.body;
             let Some(parent) = self.model.bodies[child].parent else {
                 continue;
