@@ -42,7 +42,11 @@ pub struct RobotSim {
     damping: Vec<f64>,
     targets: Vec<f64>,
     torques: Vec<f64>,
+    /// Joint positions and velocities at the start of the current physics step (reused buffers).
     q_before: Vec<f64>,
+    qd_before: Vec<f64>,
+    /// Extra torque per joint added outside the PD law (domain-randomised torque noise).
+    torque_offsets: Vec<f64>,
 }
 
 impl RobotSim {
@@ -92,6 +96,8 @@ impl RobotSim {
             targets: model.default_q(),
             torques: vec![0.0; n],
             q_before: vec![0.0; n],
+            qd_before: vec![0.0; n],
+            torque_offsets: vec![0.0; n],
         };
         sim.update_gains();
         sim.set_state(&RobotState::default_standing(model))?;
@@ -154,6 +160,9 @@ impl RobotSim {
                 index: first_non_finite(state),
             });
         }
+        if state.root.rotation.length() < 1e-6 {
+            return Err(SimError::ZeroRotation);
+        }
         let root = Pose::new(state.root.translation, state.root.rotation.normalize());
         self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
         let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
@@ -206,40 +215,91 @@ impl RobotSim {
 
     /// Joint angles in model order.
     pub fn joint_positions(&self) -> Vec<f64> {
-        let mb = self.multibody();
-        self.model
-            .joints
-            .iter()
-            .map(|j| {
-                mb.link(self.links[j.body])
-                    .map_or(0.0, |l| l.joint().coords()[REVOLUTE_COORD] as f64)
-            })
-            .collect()
+        let mut q = vec![0.0; self.model.num_joints()];
+        self.read_joint_positions(&mut q);
+        q
     }
 
-    /// Sets the PD position targets (model joint order). Targets beyond the joint limits are allowed (the
-    /// limit constraint holds the joint); non-finite targets are refused and the previous ones kept.
+    fn read_joint_positions(&self, q: &mut [f64]) {
+        let mb = self.multibody();
+        for (value, joint) in q.iter_mut().zip(&self.model.joints) {
+            *value = mb
+                .link(self.links[joint.body])
+                .map_or(0.0, |l| l.joint().coords()[REVOLUTE_COORD] as f64);
+        }
+    }
+
+    fn read_joint_velocities(&self, qd: &mut [f64]) {
+        let v = self.multibody().generalized_velocity();
+        for (value, &dof) in qd.iter_mut().zip(&self.dofs) {
+            *value = v[dof] as f64;
+        }
+    }
+
+    /// Sets the PD position targets (model joint order). Targets beyond a joint's limits are clamped to
+    /// them: a PD drive into a hard stop only loads the stop, and with 4 PGS iterations the motor would
+    /// win over the limit constraint by a few centi-radians. Non-finite targets are refused and the
+    /// previous ones kept.
     pub fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
         check_len("targets", targets, self.model.num_joints())?;
         if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
             return Err(SimError::NotFinite { what: "targets", index });
         }
-        self.targets.copy_from_slice(targets);
+        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
+            *target = requested.clamp(joint.lower, joint.upper);
+        }
         self.update_motors();
         Ok(())
     }
 
+    /// Sets an extra torque per joint (N·m, model joint order) added to the PD law from the next step on,
+    /// for torque noise. Each offset is clamped to ±effort, and the motor's own bound shrinks to
+    /// `effort − |offset|`, so the applied total stays within the effort limit.
+    pub fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
+        check_len("torque offsets", offsets, self.model.num_joints())?;
+        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NotFinite {
+                what: "torque offsets",
+                index,
+            });
+        }
+        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
+            *offset = requested.clamp(-joint.effort, joint.effort);
+        }
+        if self.torque_offsets.iter().all(|&t| t == 0.0) {
+            for &handle in &self.bodies {
+                self.world.bodies[handle].reset_torques(false);
+            }
+        }
+        self.update_motors();
+        Ok(())
+    }
+
+    /// The targets in force, clamped to the joint limits.
     pub fn joint_targets(&self) -> &[f64] {
         &self.targets
     }
 
     /// One physics step of `config.dt`.
     pub fn step(&mut self) {
-        let q = self.joint_positions();
-        self.q_before.copy_from_slice(&q);
-        let velocities_before = self.joint_velocities();
-        if self.config.actuator == Actuator::ExplicitPd {
-            self.apply_explicit_pd(&velocities_before);
+        let (mut q, mut qd) = (std::mem::take(&mut self.q_before), std::mem::take(&mut self.qd_before));
+        self.read_joint_positions(&mut q);
+        self.read_joint_velocities(&mut qd);
+        (self.q_before, self.qd_before) = (q, qd);
+        match self.config.actuator {
+            Actuator::ExplicitPd => {
+                for (j, joint) in self.model.joints.iter().enumerate() {
+                    let pd =
+                        self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
+                    self.torques[j] = (pd + self.torque_offsets[j]).clamp(-joint.effort, joint.effort);
+                }
+                self.apply_joint_couples(false);
+            }
+            Actuator::ImplicitMotor => {
+                if self.torque_offsets.iter().any(|&t| t != 0.0) {
+                    self.apply_joint_couples(true);
+                }
+            }
         }
         self.world.step();
         if self.config.actuator == Actuator::ImplicitMotor {
@@ -354,11 +414,6 @@ impl RobotSim {
             .map_or(Pose::IDENTITY, |l| convert::dpose(l.local_to_world()))
     }
 
-    fn joint_velocities(&self) -> Vec<f64> {
-        let v = self.multibody().generalized_velocity();
-        self.dofs.iter().map(|&d| v[d] as f64).collect()
-    }
-
     pub(super) fn multibody(&self) -> &Multibody {
         &self.world.multibody_joints[self.multibody]
     }
@@ -383,8 +438,11 @@ impl RobotSim {
             let Some(link) = mb.link_mut(self.links[joint.body]) else {
                 continue;
             };
-            let (kp, kd, max_force) = if implicit {
-                (self.stiffness[j], self.damping[j], joint.effort)
+            // A motor without gains would be a velocity lock (a brake up to its bound): switch it off.
+            let has_gains = self.stiffness[j] > 0.0 || self.damping[j] > 0.0;
+            let (kp, kd, max_force) = if implicit && has_gains {
+                let bound = joint.effort - self.torque_offsets[j].abs();
+                (self.stiffness[j], self.damping[j], bound.max(0.0))
             } else {
                 (0.0, 0.0, 0.0)
             };
@@ -397,24 +455,35 @@ impl RobotSim {
 
     /// The law the force-based motor converges to, from the step's start position and end velocity.
     fn update_implicit_torques(&mut self) {
-        let v = self.joint_velocities();
+        let v = self.world.multibody_joints[self.multibody].generalized_velocity();
         let dt = self.config.dt;
         for (j, joint) in self.model.joints.iter().enumerate() {
             let (kp, kd) = (self.stiffness[j], self.damping[j]);
-            let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * v[j];
-            self.torques[j] = tau.clamp(-joint.effort, joint.effort);
+            let velocity_after = v[self.dofs[j]] as f64;
+            let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * velocity_after;
+            let offset = self.torque_offsets[j];
+            let has_gains = kp > 0.0 || kd > 0.0;
+            let bound = if has_gains {
+                (joint.effort - offset.abs()).max(0.0)
+            } else {
+                0.0
+            };
+            self.torques[j] = tau.clamp(-bound, bound) + offset;
         }
     }
 
-    /// Explicit PD from the step's start state, applied as a couple on each joint's child and parent.
-    fn apply_explicit_pd(&mut self, qd: &[f64]) {
+    /// Applies, as a couple on each joint's child and parent, `self.torques` (explicit PD) or only the
+    /// torque offsets (`offsets_only`, the implicit motor adding its own torque in the solver).
+    fn apply_joint_couples(&mut self, offsets_only: bool) {
         for &handle in &self.bodies {
             self.world.bodies[handle].reset_torques(false);
         }
         for (j, joint) in self.model.joints.iter().enumerate() {
-            let tau = self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * qd[j];
-            let tau = tau.clamp(-joint.effort, joint.effort);
-            self.torques[j] = tau;
+            let tau = if offsets_only {
+                self.torque_offsets[j]
+            } else {
+                self.torques[j]
+            };
             let child = joint.body;
             let Some(parent) = self.model.bodies[child].parent else {
                 continue;
