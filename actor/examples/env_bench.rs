@@ -1,6 +1,6 @@
 //! Environment steps per second against raw physics steps per second of the same worlds, in one run.
 //!
-//! `cargo run --release -p hover-actor --example env_bench -- [num_envs] [policy_steps]`
+//! `cargo run --release -p hover-actor --example env_bench -- [num_envs] [policy_steps] [rounds]`
 //!
 //! The environment's work beyond physics (reference sampling, kinematics, observations, rewards,
 //! terminations, resets) is the overhead printed at the end; the target is at most 15 %.
@@ -43,39 +43,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
 
+    // Rounds alternate between the two so that both see the same machine load; the fastest round of
+    // each is reported (interference only ever slows a round down).
+    let rounds: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5);
     let mut env = VecEnv::new(&model, &config, library)?;
-    let start = Instant::now();
-    let mut episodes = 0;
-    for a in &actions {
-        episodes += env.step(a)?.finished.len();
-    }
-    let env_seconds = start.elapsed().as_secs_f64();
-    let env_physics_rate = (num_envs * policy_steps * decimation) as f64 / env_seconds;
-
     let mut worlds = (0..num_envs)
         .map(|_| RobotSim::new(&model, &config.sim, &PhysicsParams::nominal(&model)))
         .collect::<Result<Vec<_>, _>>()?;
     let standing = RobotState::default_standing(&model);
-    let start = Instant::now();
-    for (step, a) in actions.iter().enumerate() {
-        worlds
-            .par_iter_mut()
-            .zip(a.par_chunks(model.num_joints()))
-            .try_for_each(|(sim, action)| {
-                // Restart fallen robots as the environment would, so both run comparable states.
-                if step % 50 == 0 {
-                    sim.set_state(&standing)?;
-                }
-                let targets: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .zip(action)
-                    .map(|(j, a)| j.default_position + 0.25 * f64::from(*a))
-                    .collect();
-                sim.step_control(&targets)
-            })?;
+    let (mut env_seconds, mut raw_seconds, mut episodes) = (f64::INFINITY, f64::INFINITY, 0);
+    for _ in 0..rounds {
+        let start = Instant::now();
+        for a in &actions {
+            episodes += env.step(a)?.finished.len();
+        }
+        env_seconds = env_seconds.min(start.elapsed().as_secs_f64());
+
+        let start = Instant::now();
+        for (step, a) in actions.iter().enumerate() {
+            worlds
+                .par_iter_mut()
+                .zip(a.par_chunks(model.num_joints()))
+                .try_for_each(|(sim, action)| {
+                    // Restart fallen robots as the environment would, so both run comparable states.
+                    if step % 50 == 0 {
+                        sim.set_state(&standing)?;
+                    }
+                    let targets: Vec<f64> = model
+                        .joints
+                        .iter()
+                        .zip(action)
+                        .map(|(j, a)| j.default_position + 0.25 * f64::from(*a))
+                        .collect();
+                    sim.step_control(&targets)
+                })?;
+        }
+        raw_seconds = raw_seconds.min(start.elapsed().as_secs_f64());
     }
-    let raw_seconds = start.elapsed().as_secs_f64();
+    let env_physics_rate = (num_envs * policy_steps * decimation) as f64 / env_seconds;
     let raw_physics_rate = (num_envs * policy_steps * decimation) as f64 / raw_seconds;
 
     println!(
@@ -84,8 +89,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         env_physics_rate
     );
     println!("raw physics: {:.0} physics steps/s", raw_physics_rate);
+    let timing = env.timing();
     println!(
-        "environment / physics time ratio: {:.3} (overhead {:.1} %)",
+        "inside the environment, same worlds: step time / physics time = {:.3} (overhead {:.1} %)",
+        timing.total.as_secs_f64() / timing.physics.as_secs_f64(),
+        (timing.total.as_secs_f64() / timing.physics.as_secs_f64() - 1.0) * 100.0
+    );
+    println!(
+        "wall clock, environment / separate standing worlds: {:.3} (overhead {:.1} %)",
         env_seconds / raw_seconds,
         (env_seconds / raw_seconds - 1.0) * 100.0
     );

@@ -15,6 +15,7 @@ mod stats;
 mod vec_env;
 
 pub use config::{EnvConfig, ObservationSet};
+pub use slot::SlotTiming;
 pub use stats::{EndReason, EpisodeStats};
 pub use vec_env::{StepBuffers, VecEnv};
 

@@ -1,6 +1,7 @@
 //! One environment: a simulated robot, the episode it is in, and the step that advances both.
 
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use hover_core::command::{CommandLayout, CommandMask};
 use hover_core::math::DVec3;
@@ -100,7 +101,6 @@ pub(crate) struct Slot {
     previous_qd: Vec<f64>,
     previous_targets: Vec<f64>,
     targets: Vec<f64>,
-    noisy_targets: Vec<f64>,
     torque_noise: Vec<f64>,
     torques: Vec<f64>,
     feet: FeetTracker,
@@ -108,6 +108,14 @@ pub(crate) struct Slot {
     foot_events: Vec<FootEvent>,
     body_forces: Vec<DVec3>,
     pub output: SlotOutput,
+    pub timing: SlotTiming,
+}
+
+/// Time this environment spent stepping, in all and inside the physics engine.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SlotTiming {
+    pub total: Duration,
+    pub physics: Duration,
 }
 
 /// The seed of environment `index`'s generator: independent of how environments are spread on threads.
@@ -150,7 +158,6 @@ impl Slot {
             previous_qd: vec![0.0; n],
             previous_targets: model.default_q(),
             targets: model.default_q(),
-            noisy_targets: model.default_q(),
             torque_noise: vec![0.0; n],
             torques: vec![0.0; n],
             feet: FeetTracker::new(model.feet.len()),
@@ -158,6 +165,7 @@ impl Slot {
             foot_events: vec![FootEvent::default(); model.feet.len()],
             body_forces: vec![DVec3::ZERO; model.bodies.len()],
             output: SlotOutput::new(shared),
+            timing: SlotTiming::default(),
         };
         slot.reset(shared)?;
         slot.write_observations(shared)?;
@@ -193,9 +201,13 @@ impl Slot {
             damping_scales: randomization.kd_scales.clone(),
         };
         self.sim.set_physics_params(&params)?;
+        self.torque_noise.fill(0.0);
+        self.sim.set_joint_torque_offsets(&self.torque_noise)?;
         shared.library.clips()[clip].sample_into(start_time, &mut self.reference);
         self.state = self.reference.robot_state();
-        self.sim.reset(&self.state)?;
+        // Setting the state keeps the world (and its contact cache) instead of rebuilding it: a rebuild per
+        // episode costs more than the environment's whole per-step work, and the run stays deterministic.
+        self.sim.set_state(&self.state)?;
         self.state = self.sim.state();
         self.keypoints = KeypointStates::from_state(model, &self.state);
         let mask = shared.masks.sample(&mut self.rng);
@@ -222,6 +234,7 @@ impl Slot {
 
     /// Advances one policy step with `action`; writes the step's outputs and resets when the episode ends.
     pub fn step(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
+        let started = Instant::now();
         self.output.finished = None;
         self.output.non_finite = false;
         let result = self.advance(shared, action, penalty_scale);
@@ -245,6 +258,7 @@ impl Slot {
             self.reset(shared)?;
             self.write_observations(shared)?;
         }
+        self.timing.total += started.elapsed();
         Ok(())
     }
 
@@ -264,42 +278,31 @@ impl Slot {
             *t = j.default_position + config.action_scale * f64::from(*a);
         }
 
-        // Physics: the previous targets hold for the control delay, then the new ones; torque noise is a
-        // target offset (kp·δ = τ), exact for the PD law before its effort clamp.
+        // Physics: the previous targets hold for the control delay, then the new ones; torque noise is
+        // drawn for every physics step.
         let delay = self.episode.randomization.control_delay_steps as usize;
         let noisy = self.episode.randomization.torque_noise_scale > 0.0;
-        if noisy {
-            self.episode
-                .randomization
-                .sample_torque_noise(model, &mut self.rng, &mut self.torque_noise);
-        }
         self.torques.fill(0.0);
+        let physics_started = Instant::now();
         for substep in 0..config.sim.decimation {
-            let source = if substep < delay {
+            let targets = if substep < delay {
                 &self.previous_targets
             } else {
                 &self.targets
             };
-            self.noisy_targets.copy_from_slice(source);
+            self.sim.set_joint_targets(targets)?;
             if noisy {
-                for ((t, n), (j, kp)) in self
-                    .noisy_targets
-                    .iter_mut()
-                    .zip(&self.torque_noise)
-                    .zip(model.joints.iter().zip(&self.episode.randomization.kp_scales))
-                {
-                    let stiffness = j.stiffness * kp;
-                    if stiffness > 0.0 {
-                        *t += n / stiffness;
-                    }
-                }
+                self.episode
+                    .randomization
+                    .sample_torque_noise(model, &mut self.rng, &mut self.torque_noise);
+                self.sim.set_joint_torque_offsets(&self.torque_noise)?;
             }
-            self.sim.set_joint_targets(&self.noisy_targets)?;
             self.sim.step();
             for (sum, t) in self.torques.iter_mut().zip(self.sim.applied_torques()) {
                 *sum += t / config.sim.decimation as f64;
             }
         }
+        self.timing.physics += physics_started.elapsed();
         self.previous_targets.copy_from_slice(&self.targets);
 
         self.episode.steps += 1;

@@ -12,7 +12,7 @@ use hover_core::termination::TerminationCheck;
 use rayon::prelude::*;
 
 use super::config::EnvConfig;
-use super::slot::{Shared, Slot};
+use super::slot::{Shared, Slot, SlotTiming};
 use super::stats::EpisodeStats;
 use super::EnvError;
 
@@ -140,6 +140,15 @@ impl VecEnv {
 
     pub fn penalty_curriculum(&self) -> &PenaltyCurriculum {
         &self.curriculum
+    }
+
+    /// Time the environments spent stepping since creation, summed over environments: in all, and
+    /// inside the physics engine. Their ratio is what the environment costs beyond physics.
+    pub fn timing(&self) -> SlotTiming {
+        self.slots.iter().fold(SlotTiming::default(), |acc, s| SlotTiming {
+            total: acc.total + s.timing.total,
+            physics: acc.physics + s.timing.physics,
+        })
     }
 
     /// The command mask each environment's episode uses now.
