@@ -1,1 +1,3 @@
 //! Run and phase scheduling, registry, checkpoint store.
+
+pub mod checkpoints;

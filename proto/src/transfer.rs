@@ -1,0 +1,389 @@
+//! Chunked transfer of payloads larger than one message (policies, checkpoints).
+//!
+//! A transfer is a stream of frames: exactly one header first (declaring the payload's total size), then
+//! data chunks with sequence numbers 0, 1, 2, ..., then one trailer with the sha256 of the whole payload.
+//! [`split`] produces such a stream; [`Reassembler`] (or [`reassemble`] for a gRPC stream) checks it.
+
+use bytes::{Bytes, BytesMut};
+use sha2::{Digest, Sha256};
+use tokio_stream::{Stream, StreamExt};
+use tonic::Status;
+
+use crate::v1::{checkpoint_chunk, policy_chunk, CheckpointChunk, CheckpointHeader, PolicyChunk, PolicyHeader};
+use crate::v1::{DataChunk, TransferTrailer};
+
+/// One frame of a transfer, independent of the message type that carries it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Frame<H> {
+    Header(H),
+    Data(DataChunk),
+    Trailer(TransferTrailer),
+}
+
+/// A header that declares the size of the payload that follows.
+pub trait DeclaresSize {
+    /// Declared payload size in bytes.
+    fn total_size(&self) -> u64;
+}
+
+/// A stream message made of transfer frames (a `oneof part { header, data, trailer }`).
+pub trait ChunkMessage: Sized {
+    type Header: DeclaresSize;
+    /// `None` when the message carries no part at all.
+    fn into_frame(self) -> Option<Frame<Self::Header>>;
+    fn from_frame(frame: Frame<Self::Header>) -> Self;
+}
+
+/// Why a transfer was refused. Each message names the frame or field at fault.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum TransferError {
+    #[error("transfer frame {index}: message has no `part` (expected header, data or trailer)")]
+    EmptyFrame { index: u64 },
+    #[error("transfer frame {index}: expected the header first, got a {got} frame")]
+    MissingHeader { index: u64, got: &'static str },
+    #[error("transfer frame {index}: a second header")]
+    DuplicateHeader { index: u64 },
+    #[error("header.total_size: declared {declared} bytes exceeds the bound of {max} bytes")]
+    DeclaredSizeTooLarge { declared: u64, max: u64 },
+    #[error("data.sequence: expected {expected}, got {got} (out of order, duplicated or missing chunk)")]
+    OutOfOrder { expected: u64, got: u64 },
+    #[error("data chunk {sequence}: payload would reach {received} bytes, more than the declared {declared}")]
+    ExceedsDeclaredSize {
+        sequence: u64,
+        received: u64,
+        declared: u64,
+    },
+    #[error("trailer: payload has {received} bytes, the header declared {declared}")]
+    SizeMismatch { received: u64, declared: u64 },
+    #[error("trailer.sha256: declared {declared:?}, payload hashes to {actual}")]
+    ShaMismatch { declared: String, actual: String },
+    #[error("transfer frame {index}: frame after the trailer")]
+    FrameAfterTrailer { index: u64 },
+    #[error("transfer ended before its trailer ({received} of {declared} bytes received)")]
+    Truncated { received: u64, declared: u64 },
+    #[error("transfer ended before its header")]
+    NoHeader,
+    #[error("meta.files[{name:?}]: ends at byte {end}, beyond the {payload}-byte payload")]
+    FileOutsidePayload { name: String, end: u64, payload: u64 },
+    #[error("meta.files[{name:?}].sha256: declared {declared:?}, file hashes to {actual}")]
+    FileShaMismatch {
+        name: String,
+        declared: String,
+        actual: String,
+    },
+    #[error("meta.files: files cover {files_total} bytes of a {payload}-byte payload")]
+    UndeclaredBytes { files_total: u64, payload: u64 },
+    #[error("transfer stream failed ({code:?}): {message}")]
+    Stream { code: tonic::Code, message: String },
+}
+
+impl From<TransferError> for Status {
+    fn from(error: TransferError) -> Self {
+        match error {
+            TransferError::DeclaredSizeTooLarge { .. } => Status::resource_exhausted(error.to_string()),
+            TransferError::ShaMismatch { .. } | TransferError::FileShaMismatch { .. } => {
+                Status::data_loss(error.to_string())
+            }
+            TransferError::Stream { code, message } => Status::new(code, message),
+            _ => Status::invalid_argument(error.to_string()),
+        }
+    }
+}
+
+/// Lower-case hex sha256 of `data`.
+pub fn sha256_hex(data: &[u8]) -> String {
+    hex(&Sha256::digest(data))
+}
+
+/// Lower-case hex of a digest.
+pub fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|byte| format!("{byte:02x}")).collect()
+}
+
+/// Splits `payload` into header, data chunks of at most `chunk_bytes` (zero-copy slices) and trailer.
+/// The header's declared size must equal `payload.len()`; an empty payload gives no data chunk.
+pub fn split<M: ChunkMessage>(header: M::Header, payload: Bytes, chunk_bytes: usize) -> impl Iterator<Item = M> {
+    debug_assert_eq!(
+        header.total_size(),
+        payload.len() as u64,
+        "header must declare the payload size"
+    );
+    let chunk_bytes = chunk_bytes.max(1);
+    let trailer = TransferTrailer {
+        sha256: sha256_hex(&payload),
+    };
+    let chunk_count = payload.len().div_ceil(chunk_bytes);
+    let data = (0..chunk_count).map(move |index| {
+        let start = index * chunk_bytes;
+        let end = (start + chunk_bytes).min(payload.len());
+        Frame::Data(DataChunk {
+            sequence: index as u64,
+            data: payload.slice(start..end),
+        })
+    });
+    std::iter::once(Frame::Header(header))
+        .chain(data)
+        .chain(std::iter::once(Frame::Trailer(trailer)))
+        .map(M::from_frame)
+}
+
+/// A payload whose size and sha256 were verified.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reassembled<H> {
+    pub header: H,
+    pub payload: Bytes,
+    /// Lower-case hex sha256 of the payload (equal to the trailer's).
+    pub sha256: String,
+}
+
+/// Checks frames one at a time and accumulates the payload, bounded by `max_total_bytes`.
+pub struct Reassembler<H> {
+    max_total_bytes: u64,
+    header: Option<H>,
+    declared: u64,
+    next_sequence: u64,
+    frames_seen: u64,
+    buffer: BytesMut,
+    hasher: Sha256,
+    finished: bool,
+}
+
+impl<H: DeclaresSize> Reassembler<H> {
+    /// Accepts payloads of at most `max_total_bytes`.
+    pub fn new(max_total_bytes: u64) -> Self {
+        Self {
+            max_total_bytes,
+            header: None,
+            declared: 0,
+            next_sequence: 0,
+            frames_seen: 0,
+            buffer: BytesMut::new(),
+            hasher: Sha256::new(),
+            finished: false,
+        }
+    }
+
+    /// The header, once received.
+    pub fn header(&self) -> Option<&H> {
+        self.header.as_ref()
+    }
+
+    /// Feeds one frame; returns the verified payload after the trailer.
+    pub fn push(&mut self, frame: Frame<H>) -> Result<Option<Reassembled<H>>, TransferError> {
+        let index = self.frames_seen;
+        self.frames_seen += 1;
+        if self.finished {
+            return Err(TransferError::FrameAfterTrailer { index });
+        }
+        match (frame, self.header.is_some()) {
+            (Frame::Header(header), false) => self.accept_header(header).map(|()| None),
+            (Frame::Header(_), true) => Err(TransferError::DuplicateHeader { index }),
+            (Frame::Data(_), false) => Err(TransferError::MissingHeader { index, got: "data" }),
+            (Frame::Trailer(_), false) => Err(TransferError::MissingHeader { index, got: "trailer" }),
+            (Frame::Data(chunk), true) => self.accept_data(chunk).map(|()| None),
+            (Frame::Trailer(trailer), true) => self.finish(trailer).map(Some),
+        }
+    }
+
+    /// Feeds one message; a message without a part is refused.
+    pub fn push_message<M: ChunkMessage<Header = H>>(
+        &mut self,
+        message: M,
+    ) -> Result<Option<Reassembled<H>>, TransferError> {
+        match message.into_frame() {
+            Some(frame) => self.push(frame),
+            None => Err(TransferError::EmptyFrame {
+                index: self.frames_seen,
+            }),
+        }
+    }
+
+    /// The error to report when the stream ends before the trailer.
+    pub fn ended_early(&self) -> TransferError {
+        match self.header {
+            None => TransferError::NoHeader,
+            Some(_) => TransferError::Truncated {
+                received: self.buffer.len() as u64,
+                declared: self.declared,
+            },
+        }
+    }
+
+    fn accept_header(&mut self, header: H) -> Result<(), TransferError> {
+        let declared = header.total_size();
+        if declared > self.max_total_bytes {
+            return Err(TransferError::DeclaredSizeTooLarge {
+                declared,
+                max: self.max_total_bytes,
+            });
+        }
+        // Reserving the declared size up front is safe: it is already bounded.
+        self.buffer.reserve(declared as usize);
+        self.declared = declared;
+        self.header = Some(header);
+        Ok(())
+    }
+
+    fn accept_data(&mut self, chunk: DataChunk) -> Result<(), TransferError> {
+        if chunk.sequence != self.next_sequence {
+            return Err(TransferError::OutOfOrder {
+                expected: self.next_sequence,
+                got: chunk.sequence,
+            });
+        }
+        let received = self.buffer.len() as u64 + chunk.data.len() as u64;
+        if received > self.declared {
+            return Err(TransferError::ExceedsDeclaredSize {
+                sequence: chunk.sequence,
+                received,
+                declared: self.declared,
+            });
+        }
+        self.hasher.update(&chunk.data);
+        self.buffer.extend_from_slice(&chunk.data);
+        self.next_sequence += 1;
+        Ok(())
+    }
+
+    fn finish(&mut self, trailer: TransferTrailer) -> Result<Reassembled<H>, TransferError> {
+        self.finished = true;
+        let received = self.buffer.len() as u64;
+        if received != self.declared {
+            return Err(TransferError::SizeMismatch {
+                received,
+                declared: self.declared,
+            });
+        }
+        let actual = hex(&std::mem::take(&mut self.hasher).finalize());
+        if !trailer.sha256.eq_ignore_ascii_case(&actual) {
+            return Err(TransferError::ShaMismatch {
+                declared: trailer.sha256,
+                actual,
+            });
+        }
+        let header = self.header.take().ok_or(TransferError::NoHeader)?;
+        Ok(Reassembled {
+            header,
+            payload: std::mem::take(&mut self.buffer).freeze(),
+            sha256: actual,
+        })
+    }
+}
+
+/// Reads a whole transfer from a gRPC stream (e.g. `request.into_inner()` of a client-streaming call, or
+/// the response stream of a server-streaming call) and verifies it.
+pub async fn reassemble<M, S>(mut stream: S, max_total_bytes: u64) -> Result<Reassembled<M::Header>, TransferError>
+where
+    M: ChunkMessage,
+    S: Stream<Item = Result<M, Status>> + Unpin,
+{
+    let mut reassembler = Reassembler::new(max_total_bytes);
+    while let Some(message) = stream.next().await {
+        let message = message.map_err(|status| TransferError::Stream {
+            code: status.code(),
+            message: status.message().to_string(),
+        })?;
+        if let Some(done) = reassembler.push_message(message)? {
+            return Ok(done);
+        }
+    }
+    Err(reassembler.ended_early())
+}
+
+impl DeclaresSize for CheckpointHeader {
+    fn total_size(&self) -> u64 {
+        self.total_size
+    }
+}
+
+impl DeclaresSize for PolicyHeader {
+    fn total_size(&self) -> u64 {
+        self.total_size
+    }
+}
+
+impl ChunkMessage for CheckpointChunk {
+    type Header = CheckpointHeader;
+
+    fn into_frame(self) -> Option<Frame<CheckpointHeader>> {
+        Some(match self.part? {
+            checkpoint_chunk::Part::Header(header) => Frame::Header(header),
+            checkpoint_chunk::Part::Data(data) => Frame::Data(data),
+            checkpoint_chunk::Part::Trailer(trailer) => Frame::Trailer(trailer),
+        })
+    }
+
+    fn from_frame(frame: Frame<CheckpointHeader>) -> Self {
+        let part = match frame {
+            Frame::Header(header) => checkpoint_chunk::Part::Header(header),
+            Frame::Data(data) => checkpoint_chunk::Part::Data(data),
+            Frame::Trailer(trailer) => checkpoint_chunk::Part::Trailer(trailer),
+        };
+        Self { part: Some(part) }
+    }
+}
+
+impl ChunkMessage for PolicyChunk {
+    type Header = PolicyHeader;
+
+    fn into_frame(self) -> Option<Frame<PolicyHeader>> {
+        Some(match self.part? {
+            policy_chunk::Part::Header(header) => Frame::Header(header),
+            policy_chunk::Part::Data(data) => Frame::Data(data),
+            policy_chunk::Part::Trailer(trailer) => Frame::Trailer(trailer),
+        })
+    }
+
+    fn from_frame(frame: Frame<PolicyHeader>) -> Self {
+        let part = match frame {
+            Frame::Header(header) => policy_chunk::Part::Header(header),
+            Frame::Data(data) => policy_chunk::Part::Data(data),
+            Frame::Trailer(trailer) => policy_chunk::Part::Trailer(trailer),
+        };
+        Self { part: Some(part) }
+    }
+}
+
+/// Splits a checkpoint payload (the files of `header.meta.files` concatenated in order) back into files,
+/// checking each file's size and sha256 against the metadata.
+pub fn unpack_checkpoint_files(
+    header: &CheckpointHeader,
+    payload: &Bytes,
+) -> Result<Vec<(String, Bytes)>, TransferError> {
+    let files = header
+        .meta
+        .as_ref()
+        .map(|meta| meta.files.as_slice())
+        .unwrap_or_default();
+    let payload_len = payload.len() as u64;
+    let mut offset = 0u64;
+    let mut unpacked = Vec::with_capacity(files.len());
+    for file in files {
+        let end = offset.saturating_add(file.size);
+        if end > payload_len {
+            return Err(TransferError::FileOutsidePayload {
+                name: file.name.clone(),
+                end,
+                payload: payload_len,
+            });
+        }
+        let data = payload.slice(offset as usize..end as usize);
+        let actual = sha256_hex(&data);
+        if !file.sha256.eq_ignore_ascii_case(&actual) {
+            return Err(TransferError::FileShaMismatch {
+                name: file.name.clone(),
+                declared: file.sha256.clone(),
+                actual,
+            });
+        }
+        unpacked.push((file.name.clone(), data));
+        offset = end;
+    }
+    if offset != payload_len {
+        return Err(TransferError::UndeclaredBytes {
+            files_total: offset,
+            payload: payload_len,
+        });
+    }
+    Ok(unpacked)
+}
