@@ -90,6 +90,20 @@ impl MessageLimits {
     }
 }
 
+/// Checks before sending that `message` fits under this side's encoding bound, with a clear
+/// `OUT_OF_RANGE` naming the message. tonic enforces the same bound while encoding, but on a client its
+/// refusal surfaces only as an HTTP/2 stream reset; calling this first gives the caller a readable error.
+pub fn ensure_fits<M: prost::Message>(what: &str, message: &M, limits: &MessageLimits) -> Result<(), tonic::Status> {
+    let size = message.encoded_len();
+    if size > limits.max_encoding() {
+        return Err(tonic::Status::out_of_range(format!(
+            "{what}: message of {size} bytes is too large for the limit of {} bytes",
+            limits.max_encoding()
+        )));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
