@@ -254,6 +254,124 @@ fn position(mut index: usize, shape: &[u32]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::v1::Layout;
+
+    fn spec() -> EnvSpec {
+        let layout = |name: &str, size| Layout {
+            name: name.to_string(),
+            size,
+            slices: vec![],
+        };
+        EnvSpec {
+            observations: vec![layout("student", 3), layout("teacher", 2)],
+            action_size: 2,
+            ..Default::default()
+        }
+    }
+
+    fn tensor(name: &str, shape: &[u32]) -> Tensor {
+        Tensor::from_f32(name, shape, &vec![0.25; shape.iter().product::<u32>() as usize]).unwrap()
+    }
+
+    fn chunk() -> TrajectoryChunk {
+        TrajectoryChunk {
+            steps: 2,
+            envs: 3,
+            observations: vec![tensor("student", &[2, 3, 3])],
+            bootstrap_observations: vec![tensor("student", &[3, 3])],
+            actions: Some(tensor("actions", &[2, 3, 2])),
+            rewards: Some(tensor("rewards", &[2, 3])),
+            terminated: vec![0; 6].into(),
+            truncated: vec![1; 6].into(),
+            ..Default::default()
+        }
+    }
+
+    fn student_only() -> TrajectoryRequirements {
+        TrajectoryRequirements {
+            observations: vec!["student".to_string()],
+            policy_gradient: false,
+        }
+    }
+
+    #[test]
+    fn distillation_chunk_without_policy_gradient_terms_is_valid() {
+        assert_eq!(validate_trajectory_chunk(&chunk(), &spec(), &student_only()), Ok(()));
+    }
+
+    #[test]
+    fn policy_gradient_phase_requires_log_probs() {
+        let requirements = TrajectoryRequirements {
+            policy_gradient: true,
+            ..student_only()
+        };
+        let error = validate_trajectory_chunk(&chunk(), &spec(), &requirements).unwrap_err();
+        assert_eq!(
+            error,
+            TrajectoryError::Missing {
+                field: "log_probs".to_string()
+            }
+        );
+    }
+
+    #[test]
+    fn observation_problems_name_the_observation() {
+        let mut unknown = chunk();
+        unknown.observations.push(tensor("privileged", &[2, 3, 1]));
+        assert_eq!(
+            validate_trajectory_chunk(&unknown, &spec(), &student_only())
+                .unwrap_err()
+                .to_string(),
+            "observations: observation \"privileged\" is not in the environment spec"
+        );
+        let mut duplicate = chunk();
+        duplicate.observations.push(tensor("student", &[2, 3, 3]));
+        assert!(matches!(
+            validate_trajectory_chunk(&duplicate, &spec(), &student_only()),
+            Err(TrajectoryError::DuplicateObservation { .. })
+        ));
+        let needs_teacher = TrajectoryRequirements {
+            observations: vec!["teacher".to_string()],
+            policy_gradient: false,
+        };
+        assert_eq!(
+            validate_trajectory_chunk(&chunk(), &spec(), &needs_teacher)
+                .unwrap_err()
+                .to_string(),
+            "observations: observation \"teacher\" is required in this phase but missing"
+        );
+        let mut infinite = chunk();
+        infinite.bootstrap_observations[0] = Tensor::from_f32(
+            "student",
+            &[3, 3],
+            &[0.0, 0.0, 0.0, 0.0, f32::INFINITY, 0.0, 0.0, 0.0, 0.0],
+        )
+        .unwrap();
+        assert_eq!(
+            validate_trajectory_chunk(&infinite, &spec(), &student_only())
+                .unwrap_err()
+                .to_string(),
+            "bootstrap_observations[\"student\"][1, 1]: non-finite value inf"
+        );
+    }
+
+    #[test]
+    fn empty_dimensions_and_short_flags_are_refused() {
+        let mut no_steps = chunk();
+        no_steps.steps = 0;
+        assert_eq!(
+            validate_trajectory_chunk(&no_steps, &spec(), &student_only()),
+            Err(TrajectoryError::Zero { field: "steps" })
+        );
+        let mut short_flags = chunk();
+        short_flags.truncated = vec![0; 5].into();
+        assert_eq!(
+            validate_trajectory_chunk(&short_flags, &spec(), &student_only())
+                .unwrap_err()
+                .to_string(),
+            "truncated: expected 6 bytes, got 5"
+        );
+    }
 
     #[test]
     fn position_is_row_major() {

@@ -387,3 +387,160 @@ pub fn unpack_checkpoint_files(
     }
     Ok(unpacked)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(total_size: u64) -> PolicyHeader {
+        PolicyHeader {
+            version: 3,
+            network: "student".to_string(),
+            iteration: 9,
+            total_size,
+        }
+    }
+
+    fn frames(payload: &[u8], chunk_bytes: usize) -> Vec<Frame<PolicyHeader>> {
+        let messages: Vec<PolicyChunk> = split(
+            header(payload.len() as u64),
+            Bytes::copy_from_slice(payload),
+            chunk_bytes,
+        )
+        .collect();
+        messages
+            .into_iter()
+            .map(|message| message.into_frame().unwrap())
+            .collect()
+    }
+
+    fn feed(frames: Vec<Frame<PolicyHeader>>, max: u64) -> Result<Reassembled<PolicyHeader>, TransferError> {
+        let mut reassembler = Reassembler::new(max);
+        for frame in frames {
+            if let Some(done) = reassembler.push(frame)? {
+                return Ok(done);
+            }
+        }
+        Err(reassembler.ended_early())
+    }
+
+    #[test]
+    fn split_then_reassemble_round_trips() {
+        let payload: Vec<u8> = (0..10_001u32).map(|i| (i * 31 % 251) as u8).collect();
+        let frames = frames(&payload, 1000);
+        assert_eq!(frames.len(), 1 + 11 + 1);
+        let done = feed(frames, 1 << 20).unwrap();
+        assert_eq!(done.payload.as_ref(), payload.as_slice());
+        assert_eq!(done.header, header(payload.len() as u64));
+        assert_eq!(done.sha256, sha256_hex(&payload));
+    }
+
+    #[test]
+    fn empty_payload_round_trips_without_data_chunks() {
+        let frames = frames(&[], 1000);
+        assert_eq!(frames.len(), 2);
+        assert!(feed(frames, 0).unwrap().payload.is_empty());
+    }
+
+    #[test]
+    fn frames_out_of_place_are_refused() {
+        let all = frames(&[5u8; 3000], 1000);
+        let data_first = all[1..].to_vec();
+        assert_eq!(
+            feed(data_first, 1 << 20).unwrap_err(),
+            TransferError::MissingHeader { index: 0, got: "data" }
+        );
+        let mut twice = all.clone();
+        twice.insert(1, all[0].clone());
+        assert_eq!(
+            feed(twice, 1 << 20).unwrap_err(),
+            TransferError::DuplicateHeader { index: 1 }
+        );
+        let mut repeated = all.clone();
+        repeated.insert(2, all[1].clone());
+        assert_eq!(
+            feed(repeated, 1 << 20).unwrap_err(),
+            TransferError::OutOfOrder { expected: 1, got: 0 }
+        );
+        let mut missing = all.clone();
+        missing.remove(2);
+        assert_eq!(
+            feed(missing, 1 << 20).unwrap_err(),
+            TransferError::OutOfOrder { expected: 1, got: 2 }
+        );
+    }
+
+    #[test]
+    fn frame_after_trailer_is_refused() {
+        let all = frames(&[5u8; 10], 4);
+        let mut reassembler = Reassembler::new(100);
+        for frame in all.clone() {
+            reassembler.push(frame).unwrap();
+        }
+        assert_eq!(
+            reassembler.push(all[1].clone()).unwrap_err(),
+            TransferError::FrameAfterTrailer { index: 5 }
+        );
+    }
+
+    #[test]
+    fn short_payload_is_refused_at_the_trailer() {
+        let mut all = frames(&[5u8; 3000], 1000);
+        all.remove(3);
+        assert_eq!(
+            feed(all, 1 << 20).unwrap_err(),
+            TransferError::SizeMismatch {
+                received: 2000,
+                declared: 3000
+            }
+        );
+    }
+
+    #[test]
+    fn message_without_part_is_refused() {
+        let mut reassembler = Reassembler::<PolicyHeader>::new(100);
+        let error = reassembler.push_message(PolicyChunk { part: None }).unwrap_err();
+        assert_eq!(error, TransferError::EmptyFrame { index: 0 });
+    }
+
+    #[test]
+    fn checkpoint_payload_unpacks_into_verified_files() {
+        let (a, b) = (vec![1u8; 10], vec![2u8; 5]);
+        let file = |name: &str, data: &[u8]| crate::v1::CheckpointFile {
+            name: name.to_string(),
+            size: data.len() as u64,
+            sha256: sha256_hex(data),
+        };
+        let meta = crate::v1::CheckpointMeta {
+            files: vec![file("a", &a), file("b", &b)],
+            ..Default::default()
+        };
+        let header = CheckpointHeader {
+            meta: Some(meta),
+            total_size: 15,
+        };
+        let payload = Bytes::from([a.clone(), b.clone()].concat());
+        let files = unpack_checkpoint_files(&header, &payload).unwrap();
+        assert_eq!(
+            files,
+            vec![("a".to_string(), Bytes::from(a)), ("b".to_string(), Bytes::from(b))]
+        );
+
+        let mut altered = payload.to_vec();
+        altered[12] = 9;
+        let error = unpack_checkpoint_files(&header, &Bytes::from(altered)).unwrap_err();
+        assert!(
+            matches!(error, TransferError::FileShaMismatch { ref name, .. } if name == "b"),
+            "{error}"
+        );
+        let longer = Bytes::from([payload.to_vec(), vec![0]].concat());
+        let error = unpack_checkpoint_files(&header, &longer).unwrap_err();
+        assert_eq!(
+            error,
+            TransferError::UndeclaredBytes {
+                files_total: 15,
+                payload: 16
+            }
+        );
+    }
+}
