@@ -178,12 +178,16 @@ fn diff_layout(label: &str, ours: &Layout, theirs: &Layout, differences: &mut Ve
     }
 }
 
-/// The registration check: `Ok` when `offered` equals `expected`, else `FAILED_PRECONDITION` whose
-/// message lists every difference (coordinator's value first, participant's second).
+/// The registration check: `INVALID_ARGUMENT` when `offered` is missing or inconsistent in itself,
+/// `FAILED_PRECONDITION` listing every difference (coordinator's value first, participant's second) when
+/// it differs from `expected`.
 pub fn check_env_spec(expected: &EnvSpec, offered: Option<&EnvSpec>) -> Result<(), Status> {
     let Some(offered) = offered else {
         return Err(Status::invalid_argument("env_spec: missing from the request"));
     };
+    offered
+        .validate()
+        .map_err(|error| Status::invalid_argument(error.to_string()))?;
     let differences = expected.diff(offered);
     if differences.is_empty() {
         return Ok(());
@@ -268,6 +272,15 @@ mod tests {
             "{}",
             status.message()
         );
+    }
+
+    #[test]
+    fn inconsistent_offered_spec_is_invalid_argument() {
+        let mut broken = spec();
+        broken.action_size = 0;
+        let status = check_env_spec(&spec(), Some(&broken)).unwrap_err();
+        assert_eq!(status.code(), tonic::Code::InvalidArgument);
+        assert_eq!(status.message(), "env_spec.action_size: is 0");
     }
 
     #[test]

@@ -1,9 +1,13 @@
 use bytes::Bytes;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::{reassemble, sha256_hex, split};
-use hover_proto::{CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, PullCheckpointRequest};
+use hover_proto::{
+    CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, GetPolicyRequest, PolicyChunk,
+    PullCheckpointRequest,
+};
+use tonic::Code;
 
-use crate::common::{coordinator, serve, TestCoordinator};
+use crate::common::{coordinator, learner_with, policy, serve, TestCoordinator};
 
 const LIMIT: usize = 64 * 1024;
 
@@ -62,4 +66,43 @@ async fn multi_megabyte_checkpoint_round_trips_under_a_small_limit() {
     let done = reassemble(pulled, 16 << 20).await.unwrap();
     assert_eq!(done.payload, whole);
     assert_eq!(done.sha256, sha256_hex(&whole));
+}
+
+#[tokio::test]
+async fn policy_streams_in_chunks_under_a_small_limit() {
+    let limits = MessageLimits::symmetric(LIMIT).unwrap();
+    let address = serve(TestCoordinator::new(limits), limits, None).await;
+    let mut client = learner_with(address, limits).await;
+    let stream = client
+        .get_policy(GetPolicyRequest { min_version: 5 })
+        .await
+        .unwrap()
+        .into_inner();
+    let done = reassemble::<PolicyChunk, _>(stream, 8 << 20).await.unwrap();
+    let (header, bytes) = policy();
+    assert_eq!(done.header, header);
+    assert_eq!(done.payload, bytes);
+
+    let too_new = client
+        .get_policy(GetPolicyRequest { min_version: 6 })
+        .await
+        .unwrap_err();
+    assert_eq!(too_new.code(), Code::NotFound);
+}
+
+#[tokio::test]
+async fn pulled_policy_over_the_clients_bound_is_refused() {
+    let limits = MessageLimits::symmetric(LIMIT).unwrap();
+    let address = serve(TestCoordinator::new(limits), limits, None).await;
+    let mut client = learner_with(address, limits).await;
+    let stream = client
+        .get_policy(GetPolicyRequest::default())
+        .await
+        .unwrap()
+        .into_inner();
+    let error = reassemble::<PolicyChunk, _>(stream, 1 << 20).await.unwrap_err();
+    assert!(
+        error.to_string().contains("exceeds the bound of 1048576 bytes"),
+        "{error}"
+    );
 }

@@ -170,11 +170,31 @@ impl Coordinator for TestCoordinator {
     }
 }
 
-/// A learner that validates every pushed chunk and acknowledges it, refusing malformed ones by name.
+/// A learner that validates every pushed chunk and acknowledges it, refusing malformed ones by name, and
+/// serves one fixed policy in chunks.
 pub struct TestLearner {
     pub spec: EnvSpec,
     pub requirements: TrajectoryRequirements,
+    pub limits: MessageLimits,
+    pub policy: (PolicyHeader, Bytes),
 }
+
+/// The policy the test learner serves: `POLICY_BYTES` bytes at version 5.
+pub fn policy() -> (PolicyHeader, Bytes) {
+    let bytes: Bytes = (0..POLICY_BYTES)
+        .map(|i| (i * 7 % 253) as u8)
+        .collect::<Vec<_>>()
+        .into();
+    let header = PolicyHeader {
+        version: 5,
+        network: "oracle".to_string(),
+        iteration: 40,
+        total_size: bytes.len() as u64,
+    };
+    (header, bytes)
+}
+
+pub const POLICY_BYTES: usize = 2 << 20;
 
 #[tonic::async_trait]
 impl Learner for TestLearner {
@@ -196,6 +216,18 @@ impl Learner for TestLearner {
         });
         Ok(Response::new(Box::pin(acks)))
     }
+
+    async fn get_policy(&self, request: Request<GetPolicyRequest>) -> Result<Response<BoxStream<PolicyChunk>>, Status> {
+        let (header, bytes) = self.policy.clone();
+        if request.get_ref().min_version > header.version {
+            return Err(Status::not_found(format!(
+                "no policy version >= {}",
+                request.get_ref().min_version
+            )));
+        }
+        let frames: Vec<PolicyChunk> = split(header, bytes, self.limits.chunk_payload_bytes()).collect();
+        Ok(Response::new(Box::pin(tokio_stream::iter(frames.into_iter().map(Ok)))))
+    }
 }
 
 /// Serves both services on 127.0.0.1 with an ephemeral port and returns the address.
@@ -206,6 +238,8 @@ pub async fn serve(coordinator: TestCoordinator, limits: MessageLimits, tls: Opt
     let learner = TestLearner {
         spec: spec(),
         requirements: requirements(),
+        limits,
+        policy: policy(),
     };
     let router = transport::server_builder(tls.as_ref())
         .unwrap()
@@ -234,11 +268,11 @@ pub async fn coordinator(
 }
 
 pub async fn learner(address: SocketAddr) -> learner_client::LearnerClient<AuthChannel> {
-    transport::learner_client(
-        channel(address).await,
-        AttachBearer::new(TOKEN).unwrap(),
-        MessageLimits::default(),
-    )
+    learner_with(address, MessageLimits::default()).await
+}
+
+pub async fn learner_with(address: SocketAddr, limits: MessageLimits) -> learner_client::LearnerClient<AuthChannel> {
+    transport::learner_client(channel(address).await, AttachBearer::new(TOKEN).unwrap(), limits)
 }
 
 pub fn register_request(env_spec: EnvSpec) -> RegisterRequest {
