@@ -303,18 +303,16 @@ impl CheckpointStore {
 
     /// Keeps `LATEST` if it verifies; otherwise points it at the newest checkpoint that does.
     fn recover_latest(&self) -> Result<(Option<String>, Option<String>), StoreError> {
+        let ids = self.checkpoint_ids()?;
         let reason = match self.latest_id()? {
+            None if ids.is_empty() => return Ok((None, None)),
             None => "LATEST is missing".to_string(),
             Some(id) => match self.verify(&id) {
                 Ok(_) => return Ok((Some(id), None)),
                 Err(error) => format!("LATEST pointed at {id}: {error}"),
             },
         };
-        let newest_verified = self
-            .checkpoint_ids()?
-            .into_iter()
-            .rev()
-            .find(|id| self.verify(id).is_ok());
+        let newest_verified = ids.into_iter().rev().find(|id| self.verify(id).is_ok());
         match &newest_verified {
             Some(id) => self.set_latest(id)?,
             None => {
@@ -325,8 +323,7 @@ impl CheckpointStore {
                 }
             }
         }
-        let had_checkpoints = newest_verified.is_some() || reason != "LATEST is missing";
-        Ok((newest_verified, had_checkpoints.then_some(reason)))
+        Ok((newest_verified, Some(reason)))
     }
 
     /// Removes checkpoints outside the retention set. Removal renames first, so that a crash mid-removal

@@ -93,3 +93,17 @@ fn latest_pointing_at_a_missing_checkpoint_falls_back_at_open() {
     assert!(recovery.replaced_latest.unwrap().contains("not found"));
     assert_eq!(store.read_latest().unwrap().unwrap().manifest.id, first);
 }
+
+#[test]
+fn store_with_no_verified_checkpoint_has_no_latest() {
+    let (dir, store, first, second) = store_with_two();
+    drop(store);
+    for id in [&first, &second] {
+        fs::write(dir.path().join(id).join("policy.safetensors"), b"garbage").unwrap();
+    }
+    let (store, recovery) = CheckpointStore::open(dir.path(), Retention::default()).unwrap();
+    assert_eq!(recovery.latest, None);
+    assert!(recovery.replaced_latest.unwrap().contains("truncated"));
+    assert_eq!(store.latest_id().unwrap(), None);
+    assert!(store.read_latest().unwrap().is_none());
+}
