@@ -122,14 +122,37 @@ mod tests {
     }
 
     #[test]
-    fn envs_per_chunk_fit_under_the_limit() {
-        let limits = MessageLimits::default();
-        let (steps, floats, bootstrap) = (24, 1782 + 19 * 3 + 2, 1782);
-        let envs = limits.max_envs_per_chunk(steps, floats, bootstrap);
-        let bytes = envs * (steps * (floats * 4 + 2) + bootstrap * 4);
-        let one_more = (envs + 1) * (steps * (floats * 4 + 2) + bootstrap * 4);
-        assert!(envs > 0);
-        assert!(bytes + CHUNK_OVERHEAD_BYTES <= DEFAULT_MAX_MESSAGE_BYTES);
-        assert!(one_more + CHUNK_OVERHEAD_BYTES > DEFAULT_MAX_MESSAGE_BYTES);
+    fn chunk_of_max_envs_encodes_under_the_limit() {
+        use crate::v1::{Tensor, TrajectoryChunk};
+        use prost::Message;
+
+        let limits = MessageLimits::symmetric(256 * 1024).unwrap();
+        let (steps, observation, actions) = (8u32, 91u32, 19u32);
+        // Observation, actions, means, standard deviations, log-prob and reward per step and environment.
+        let floats_per_env_step = (observation + 3 * actions + 2) as usize;
+        let envs = limits.max_envs_per_chunk(steps as usize, floats_per_env_step, observation as usize) as u32;
+        assert!(envs > 1);
+        let tensor = |name: &str, shape: &[u32]| {
+            Tensor::from_f32(name, shape, &vec![1.5; shape.iter().product::<u32>() as usize]).unwrap()
+        };
+        let chunk = |envs: u32| TrajectoryChunk {
+            actor_id: "actor-12".to_string(),
+            sequence: u64::MAX,
+            policy_version: u64::MAX,
+            steps,
+            envs,
+            observations: vec![tensor("student", &[steps, envs, observation])],
+            bootstrap_observations: vec![tensor("student", &[envs, observation])],
+            actions: Some(tensor("actions", &[steps, envs, actions])),
+            action_means: Some(tensor("action_means", &[steps, envs, actions])),
+            action_stds: Some(tensor("action_stds", &[steps, envs, actions])),
+            log_probs: Some(tensor("log_probs", &[steps, envs])),
+            rewards: Some(tensor("rewards", &[steps, envs])),
+            terminated: vec![1; (steps * envs) as usize].into(),
+            truncated: vec![1; (steps * envs) as usize].into(),
+            ..Default::default()
+        };
+        assert!(chunk(envs).encoded_len() <= limits.max_encoding());
+        assert!(chunk(envs + 1).encoded_len() + CHUNK_OVERHEAD_BYTES > limits.max_encoding());
     }
 }
