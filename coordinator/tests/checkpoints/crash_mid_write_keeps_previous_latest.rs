@@ -18,7 +18,7 @@ const WRITER_ENV: &str = "HOVER_CHECKPOINT_CRASH_WRITER_DIR";
 const TEST_NAME: &str = "crash_mid_write_keeps_previous_latest::killed_writer_never_yields_a_corrupt_latest";
 const STARTED_MARKER: &str = "writer-started";
 const SLICE_BYTES: usize = 256 * 1024;
-/// 64 MiB at one slice per 5 ms: about 1.3 s of writing, far longer than the parent waits to kill.
+/// 64 MiB at one slice per 20 ms: about 5 s of writing, far longer than the parent waits to kill.
 const TOTAL_BYTES: usize = 64 << 20;
 
 /// Yields `TOTAL_BYTES` in slices with a pause between them; touches a marker after the first slice.
@@ -33,7 +33,7 @@ impl Read for SlowReader {
             return Ok(0);
         }
         if self.remaining < TOTAL_BYTES {
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(Duration::from_millis(20));
         }
         let count = buffer.len().min(SLICE_BYTES).min(self.remaining);
         buffer[..count].fill(0xA5);
@@ -86,7 +86,7 @@ fn killed_writer_never_yields_a_corrupt_latest() {
         assert!(writer.try_wait().unwrap().is_none(), "the writer exited before writing");
         std::thread::sleep(Duration::from_millis(2));
     }
-    std::thread::sleep(Duration::from_millis(100));
+    std::thread::sleep(Duration::from_millis(50));
     writer.kill().unwrap();
     let status = writer.wait().unwrap();
     assert_eq!(
