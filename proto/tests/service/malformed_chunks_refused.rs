@@ -44,7 +44,7 @@ async fn malformed_trajectory_chunks_are_refused_naming_the_field() {
     let mut short_bytes = valid_chunk(4, 3);
     short_bytes.actions.as_mut().unwrap().data = Bytes::from(vec![0u8; 4 * 3 * 3 * 4 - 2]);
     let mut missing_observation = valid_chunk(4, 3);
-    missing_observation.observations[0].name = "teacher".to_string();
+    missing_observation.observations.clear();
     let mut bad_flag = valid_chunk(4, 3);
     bad_flag.terminated = Bytes::from({
         let mut flags = vec![0u8; 12];
@@ -70,17 +70,12 @@ async fn malformed_trajectory_chunks_are_refused_naming_the_field() {
         "observations[\"student\"].shape: expected [4, 3, 8], got [4, 3, 7]",
         "rewards[2, 1]: non-finite value NaN",
         "actions: expected 144 bytes, got 142",
-        "observations.shape: expected [4, 3, 4]",
+        "observations: observation \"student\" is required in this phase but missing",
         "terminated[5]: flag must be 0 or 1, is 2",
         "action_stds[0, 0, 0]: standard deviation must be positive",
         "episodes[0].env_index: 3 is outside the chunk's 3 environments",
     ];
     for (reason, expected) in reasons.iter().zip(expected) {
-        // The missing-observation chunk carries "teacher" under the wrong shape: either message names it.
-        if expected.starts_with("observations.shape") {
-            assert!(reason.contains("observations[\"teacher\"].shape"), "{reason}");
-            continue;
-        }
         assert!(reason.contains(expected), "{expected:?} not in {reason:?}");
     }
     assert_eq!(reasons.len(), expected.len());
