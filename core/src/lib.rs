@@ -2,5 +2,6 @@
 
 pub mod kinematics;
 pub mod math;
+pub mod policy;
 pub mod robot;
 pub mod state;
