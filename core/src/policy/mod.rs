@@ -1,7 +1,7 @@
 //! Policy inference without libtorch: the acting MLP of the oracle and the student, loaded from the
 //! safetensors file the learner publishes, evaluated batched in f32.
 //!
-//! The file layout is defined once, in [`format`]; the learner writes it through [`PolicyWeights`] and
+//! The file layout is defined once, in [`format`](mod@format); the learner writes it through [`PolicyWeights`] and
 //! actors and deploy read it through [`MlpPolicy::from_safetensors`].
 
 pub mod error;
