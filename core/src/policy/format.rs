@@ -4,35 +4,26 @@
 //! - `layers.{i}.weight` `[out, in]` and `layers.{i}.bias` `[out]` for i = 0..n, ELU between layers, none
 //!   after the last;
 //! - `normalizer.mean` and `normalizer.var` `[in]`, applied first as clip((x − mean) / sqrt(var + ε), ±c);
+//!   `normalizer.clip` `[1]` = c and `normalizer.epsilon` `[1]` = ε;
 //! - `log_std` `[out]`, only for a stochastic (PPO) policy; actors that sample draw a ~ N(mean, exp(log_std)).
 //!
-//! Metadata (strings): `format` = `hover-mlp-policy`, `format_version` = `1`, `activation` = `elu`,
-//! `layers` = n, `obs_clip` = c, `obs_epsilon` = ε.
+//! The layer count is the number of consecutive `layers.{i}.weight` tensors. The only metadata entry is
+//! `format` = `hover-mlp-policy/1`; a single entry keeps the encoding byte-for-byte deterministic (the
+//! safetensors header writes metadata in hash-map order).
 
-/// Value of the `format` metadata key.
-pub const FORMAT_NAME: &str = "hover-mlp-policy";
-/// Value of the `format_version` metadata key this code reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
-/// The only activation of format version 1.
-pub const ACTIVATION: &str = "elu";
-
-/// Metadata key of the format name.
+/// The metadata key naming the format.
 pub const KEY_FORMAT: &str = "format";
-/// Metadata key of the format version.
-pub const KEY_FORMAT_VERSION: &str = "format_version";
-/// Metadata key of the activation.
-pub const KEY_ACTIVATION: &str = "activation";
-/// Metadata key of the number of dense layers.
-pub const KEY_LAYERS: &str = "layers";
-/// Metadata key of the normaliser's clip.
-pub const KEY_OBS_CLIP: &str = "obs_clip";
-/// Metadata key of the normaliser's epsilon.
-pub const KEY_OBS_EPSILON: &str = "obs_epsilon";
+/// Its value: format name and version (activation ELU, as above).
+pub const FORMAT: &str = "hover-mlp-policy/1";
 
 /// Tensor name of the normaliser mean.
 pub const NORMALIZER_MEAN: &str = "normalizer.mean";
 /// Tensor name of the normaliser variance.
 pub const NORMALIZER_VAR: &str = "normalizer.var";
+/// Tensor name of the normaliser clip `[1]`.
+pub const NORMALIZER_CLIP: &str = "normalizer.clip";
+/// Tensor name of the normaliser epsilon `[1]`.
+pub const NORMALIZER_EPSILON: &str = "normalizer.epsilon";
 /// Tensor name of the state-independent log standard deviation.
 pub const LOG_STD: &str = "log_std";
 

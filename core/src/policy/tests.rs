@@ -44,6 +44,7 @@ fn forward_matches_hand_computation() {
 fn safetensors_round_trip_preserves_weights() {
     let weights = tiny_weights();
     let bytes = weights.to_safetensors().unwrap();
+    assert_eq!(bytes, weights.to_safetensors().unwrap(), "encoding is deterministic");
     assert_eq!(PolicyWeights::from_safetensors(&bytes).unwrap(), weights);
     let policy = MlpPolicy::from_safetensors(&bytes).unwrap();
     assert_eq!(policy.log_std(), Some(&[-0.5f32][..]));
@@ -59,7 +60,7 @@ fn truncated_file_is_a_safetensors_error() {
     }
 }
 
-fn encode_raw(tensors: Vec<(&str, safetensors::Dtype, Vec<usize>, Vec<u8>)>, layers: &str) -> Vec<u8> {
+fn encode_raw(tensors: Vec<(&str, safetensors::Dtype, Vec<usize>, Vec<u8>)>) -> Vec<u8> {
     let views: Vec<_> = tensors
         .iter()
         .map(|(name, dtype, shape, data)| {
@@ -69,14 +70,7 @@ fn encode_raw(tensors: Vec<(&str, safetensors::Dtype, Vec<usize>, Vec<u8>)>, lay
             )
         })
         .collect();
-    let metadata = std::collections::HashMap::from([
-        (format::KEY_FORMAT.to_owned(), format::FORMAT_NAME.to_owned()),
-        (format::KEY_FORMAT_VERSION.to_owned(), "1".to_owned()),
-        (format::KEY_ACTIVATION.to_owned(), "elu".to_owned()),
-        (format::KEY_LAYERS.to_owned(), layers.to_owned()),
-        (format::KEY_OBS_CLIP.to_owned(), "5.0".to_owned()),
-        (format::KEY_OBS_EPSILON.to_owned(), "0.0".to_owned()),
-    ]);
+    let metadata = std::collections::HashMap::from([(format::KEY_FORMAT.to_owned(), format::FORMAT.to_owned())]);
     safetensors::serialize(views, Some(metadata)).unwrap()
 }
 
@@ -87,13 +81,10 @@ fn floats(n: usize) -> Vec<u8> {
 #[test]
 fn missing_tensor_is_named() {
     use safetensors::Dtype::F32;
-    let bytes = encode_raw(
-        vec![
-            ("layers.0.weight", F32, vec![1, 2], floats(2)),
-            ("normalizer.mean", F32, vec![2], floats(2)),
-        ],
-        "1",
-    );
+    let bytes = encode_raw(vec![
+        ("layers.0.weight", F32, vec![1, 2], floats(2)),
+        ("normalizer.mean", F32, vec![2], floats(2)),
+    ]);
     let err = MlpPolicy::from_safetensors(&bytes).unwrap_err();
     assert!(
         matches!(&err, PolicyError::MissingTensor { name } if name == "layers.0.bias"),
@@ -104,13 +95,10 @@ fn missing_tensor_is_named() {
 #[test]
 fn wrong_dtype_is_named() {
     use safetensors::Dtype::{F32, F64};
-    let bytes = encode_raw(
-        vec![
-            ("layers.0.weight", F64, vec![1, 2], vec![0u8; 16]),
-            ("layers.0.bias", F32, vec![1], floats(1)),
-        ],
-        "1",
-    );
+    let bytes = encode_raw(vec![
+        ("layers.0.weight", F64, vec![1, 2], vec![0u8; 16]),
+        ("layers.0.bias", F32, vec![1], floats(1)),
+    ]);
     let err = MlpPolicy::from_safetensors(&bytes).unwrap_err();
     assert!(
         matches!(&err, PolicyError::WrongDtype { name, .. } if name == "layers.0.weight"),
@@ -122,17 +110,16 @@ fn wrong_dtype_is_named() {
 fn wrong_shape_is_named() {
     use safetensors::Dtype::F32;
     // Layer 1 expects 3 inputs but layer 0 gives 2.
-    let bytes = encode_raw(
-        vec![
-            ("layers.0.weight", F32, vec![2, 2], floats(4)),
-            ("layers.0.bias", F32, vec![2], floats(2)),
-            ("layers.1.weight", F32, vec![1, 3], floats(3)),
-            ("layers.1.bias", F32, vec![1], floats(1)),
-            ("normalizer.mean", F32, vec![2], floats(2)),
-            ("normalizer.var", F32, vec![2], floats(2)),
-        ],
-        "2",
-    );
+    let bytes = encode_raw(vec![
+        ("layers.0.weight", F32, vec![2, 2], floats(4)),
+        ("layers.0.bias", F32, vec![2], floats(2)),
+        ("layers.1.weight", F32, vec![1, 3], floats(3)),
+        ("layers.1.bias", F32, vec![1], floats(1)),
+        ("normalizer.mean", F32, vec![2], floats(2)),
+        ("normalizer.var", F32, vec![2], floats(2)),
+        ("normalizer.clip", F32, vec![1], floats(1)),
+        ("normalizer.epsilon", F32, vec![1], floats(1)),
+    ]);
     let err = MlpPolicy::from_safetensors(&bytes).unwrap_err();
     assert!(
         matches!(&err, PolicyError::WrongShape { name, .. } if name == "layers.1.weight"),

@@ -120,6 +120,12 @@ impl PolicyWeights {
             vec![self.normalizer_var.len()],
             f32_bytes(&self.normalizer_var),
         ));
+        named.push((format::NORMALIZER_CLIP.to_owned(), vec![1], f32_bytes(&[self.obs_clip])));
+        named.push((
+            format::NORMALIZER_EPSILON.to_owned(),
+            vec![1],
+            f32_bytes(&[self.obs_epsilon]),
+        ));
         if let Some(log_std) = &self.log_std {
             named.push((format::LOG_STD.to_owned(), vec![log_std.len()], f32_bytes(log_std)));
         }
@@ -127,18 +133,7 @@ impl PolicyWeights {
             .iter()
             .map(|(name, shape, data)| Ok((name.as_str(), TensorView::new(Dtype::F32, shape.clone(), data)?)))
             .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-        let metadata = HashMap::from([
-            (format::KEY_FORMAT.to_owned(), format::FORMAT_NAME.to_owned()),
-            (
-                format::KEY_FORMAT_VERSION.to_owned(),
-                format::FORMAT_VERSION.to_string(),
-            ),
-            (format::KEY_ACTIVATION.to_owned(), format::ACTIVATION.to_owned()),
-            (format::KEY_LAYERS.to_owned(), self.layers.len().to_string()),
-            // `{:?}` of f32 is the shortest string that parses back to the same value.
-            (format::KEY_OBS_CLIP.to_owned(), format!("{:?}", self.obs_clip)),
-            (format::KEY_OBS_EPSILON.to_owned(), format!("{:?}", self.obs_epsilon)),
-        ]);
+        let metadata = HashMap::from([(format::KEY_FORMAT.to_owned(), format::FORMAT.to_owned())]);
         Ok(safetensors::serialize(views, Some(metadata))?)
     }
 
@@ -148,17 +143,10 @@ impl PolicyWeights {
         let tensors = SafeTensors::deserialize(bytes)?;
         let empty = HashMap::new();
         let metadata = header.metadata().as_ref().unwrap_or(&empty);
-        expect_metadata(metadata, format::KEY_FORMAT, format::FORMAT_NAME)?;
-        expect_metadata(
-            metadata,
-            format::KEY_FORMAT_VERSION,
-            &format::FORMAT_VERSION.to_string(),
-        )?;
-        expect_metadata(metadata, format::KEY_ACTIVATION, format::ACTIVATION)?;
-        let layer_count: usize = parse_metadata(metadata, format::KEY_LAYERS, "a layer count")?;
-        let obs_clip: f32 = parse_metadata(metadata, format::KEY_OBS_CLIP, "a number")?;
-        let obs_epsilon: f32 = parse_metadata(metadata, format::KEY_OBS_EPSILON, "a number")?;
-
+        expect_metadata(metadata, format::KEY_FORMAT, format::FORMAT)?;
+        let layer_count = (0..)
+            .take_while(|&index| tensors.tensor(&format::layer_weight(index)).is_ok())
+            .count();
         let mut layers = Vec::with_capacity(layer_count);
         for index in 0..layer_count {
             let (weight_shape, weight) = read_f32(&tensors, &format::layer_weight(index))?;
@@ -179,6 +167,8 @@ impl PolicyWeights {
         }
         let (_, normalizer_mean) = read_f32(&tensors, format::NORMALIZER_MEAN)?;
         let (_, normalizer_var) = read_f32(&tensors, format::NORMALIZER_VAR)?;
+        let obs_clip = read_scalar(&tensors, format::NORMALIZER_CLIP)?;
+        let obs_epsilon = read_scalar(&tensors, format::NORMALIZER_EPSILON)?;
         let log_std = match tensors.tensor(format::LOG_STD) {
             Ok(_) => Some(read_f32(&tensors, format::LOG_STD)?.1),
             Err(_) => None,
@@ -228,6 +218,17 @@ fn read_f32(tensors: &SafeTensors<'_>, name: &str) -> Result<(Vec<usize>, Vec<f3
     Ok((view.shape().to_vec(), values))
 }
 
+fn read_scalar(tensors: &SafeTensors<'_>, name: &str) -> Result<f32, PolicyError> {
+    match read_f32(tensors, name)? {
+        (shape, values) if shape == [1] => Ok(values[0]),
+        (shape, _) => Err(PolicyError::WrongShape {
+            name: name.to_owned(),
+            expected: vec![1],
+            found: shape,
+        }),
+    }
+}
+
 fn expect_metadata(metadata: &HashMap<String, String>, key: &'static str, expected: &str) -> Result<(), PolicyError> {
     match metadata.get(key) {
         Some(found) if found == expected => Ok(()),
@@ -237,19 +238,4 @@ fn expect_metadata(metadata: &HashMap<String, String>, key: &'static str, expect
             found: found.cloned().unwrap_or_else(|| "nothing".to_owned()),
         }),
     }
-}
-
-fn parse_metadata<T: std::str::FromStr>(
-    metadata: &HashMap<String, String>,
-    key: &'static str,
-    expected: &str,
-) -> Result<T, PolicyError> {
-    let found = metadata.get(key);
-    found
-        .and_then(|value| value.parse().ok())
-        .ok_or_else(|| PolicyError::Metadata {
-            key,
-            expected: expected.to_owned(),
-            found: found.cloned().unwrap_or_else(|| "nothing".to_owned()),
-        })
 }

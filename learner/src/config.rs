@@ -1,0 +1,290 @@
+//! Learner configurations (TOML/JSON through serde; defaults are the official HOVER settings).
+
+use serde::{Deserialize, Serialize};
+
+use crate::device::DeviceChoice;
+use crate::error::LearnerError;
+
+/// How the PPO learning rate evolves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LearningRateSchedule {
+    /// rsl_rl's adaptive rule on the KL divergence to the behaviour policy.
+    #[default]
+    Adaptive,
+    /// Constant learning rate.
+    Fixed,
+}
+
+/// Running observation normalisation: clip((x − mean) / sqrt(var + epsilon), ±clip).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NormalizerConfig {
+    /// Clip of the normalised value.
+    pub clip: f32,
+    /// Added to the variance.
+    pub epsilon: f32,
+}
+
+impl Default for NormalizerConfig {
+    fn default() -> Self {
+        Self {
+            clip: 5.0,
+            epsilon: 1e-8,
+        }
+    }
+}
+
+/// Adam hyper-parameters other than the learning rate (PyTorch defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdamConfig {
+    /// First-moment decay.
+    pub beta1: f64,
+    /// Second-moment decay.
+    pub beta2: f64,
+    /// Added to the root of the second moment.
+    pub epsilon: f64,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        Self {
+            beta1: 0.9,
+            beta2: 0.999,
+            epsilon: 1e-8,
+        }
+    }
+}
+
+/// PPO of the oracle (HOVER / rsl_rl settings by default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Seed of parameter initialisation, minibatch shuffling and action sampling.
+    pub seed: u64,
+    /// Where the networks live.
+    pub device: DeviceChoice,
+    /// Hidden widths of the actor MLP (ELU).
+    pub actor_hidden: Vec<usize>,
+    /// Hidden widths of the critic MLP (ELU).
+    pub critic_hidden: Vec<usize>,
+    /// Initial standard deviation of the Gaussian policy.
+    pub init_std: f64,
+    /// Initial learning rate.
+    pub learning_rate: f64,
+    /// Learning-rate schedule.
+    pub schedule: LearningRateSchedule,
+    /// KL target of the adaptive schedule.
+    pub desired_kl: f64,
+    /// Lower bound of the adaptive learning rate.
+    pub min_learning_rate: f64,
+    /// Upper bound of the adaptive learning rate.
+    pub max_learning_rate: f64,
+    /// Discount.
+    pub gamma: f64,
+    /// GAE λ.
+    pub lambda: f64,
+    /// PPO ratio clip ε (also the value clip).
+    pub clip_param: f64,
+    /// Passes over each batch.
+    pub num_learning_epochs: usize,
+    /// Minibatches per pass.
+    pub num_mini_batches: usize,
+    /// Entropy bonus coefficient.
+    pub entropy_coef: f64,
+    /// Value loss coefficient.
+    pub value_loss_coef: f64,
+    /// Clip the value loss around the behaviour values.
+    pub use_clipped_value_loss: bool,
+    /// Global gradient norm bound.
+    pub max_grad_norm: f64,
+    /// Normalise advantages over the batch.
+    pub normalize_advantage: bool,
+    /// Observation normalisers of actor and critic.
+    pub obs_normalization: NormalizerConfig,
+    /// Adam moments.
+    pub adam: AdamConfig,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            device: DeviceChoice::Auto,
+            actor_hidden: vec![512, 256, 128],
+            critic_hidden: vec![512, 256, 128],
+            init_std: 1.0,
+            learning_rate: 1e-3,
+            schedule: LearningRateSchedule::Adaptive,
+            desired_kl: 0.01,
+            min_learning_rate: 1e-5,
+            max_learning_rate: 1e-2,
+            gamma: 0.99,
+            lambda: 0.95,
+            clip_param: 0.2,
+            num_learning_epochs: 5,
+            num_mini_batches: 4,
+            entropy_coef: 0.005,
+            value_loss_coef: 1.0,
+            use_clipped_value_loss: true,
+            max_grad_norm: 0.2,
+            normalize_advantage: true,
+            obs_normalization: NormalizerConfig::default(),
+            adam: AdamConfig::default(),
+        }
+    }
+}
+
+impl PpoConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        validate_hidden("actor_hidden", &self.actor_hidden)?;
+        validate_hidden("critic_hidden", &self.critic_hidden)?;
+        positive("init_std", self.init_std)?;
+        positive("learning_rate", self.learning_rate)?;
+        positive("desired_kl", self.desired_kl)?;
+        positive("min_learning_rate", self.min_learning_rate)?;
+        positive("max_learning_rate", self.max_learning_rate)?;
+        if self.min_learning_rate > self.max_learning_rate {
+            return Err(config_error("min_learning_rate", "exceeds max_learning_rate"));
+        }
+        unit_interval("gamma", self.gamma)?;
+        unit_interval("lambda", self.lambda)?;
+        positive("clip_param", self.clip_param)?;
+        at_least_one("num_learning_epochs", self.num_learning_epochs)?;
+        at_least_one("num_mini_batches", self.num_mini_batches)?;
+        non_negative("entropy_coef", self.entropy_coef)?;
+        non_negative("value_loss_coef", self.value_loss_coef)?;
+        positive("max_grad_norm", self.max_grad_norm)?;
+        validate_normalizer(&self.obs_normalization)?;
+        validate_adam(&self.adam)
+    }
+}
+
+/// DAgger distillation of the student.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DaggerConfig {
+    /// Seed of parameter initialisation and minibatch shuffling.
+    pub seed: u64,
+    /// Where the network lives.
+    pub device: DeviceChoice,
+    /// Hidden widths of the student MLP (ELU).
+    pub hidden: Vec<usize>,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Passes over each batch.
+    pub num_learning_epochs: usize,
+    /// Minibatches per pass.
+    pub num_mini_batches: usize,
+    /// Global gradient norm bound; none by default.
+    pub max_grad_norm: Option<f64>,
+    /// Student observation normaliser.
+    pub obs_normalization: NormalizerConfig,
+    /// Adam moments.
+    pub adam: AdamConfig,
+}
+
+impl Default for DaggerConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            device: DeviceChoice::Auto,
+            hidden: vec![512, 256, 128],
+            learning_rate: 5e-4,
+            num_learning_epochs: 5,
+            num_mini_batches: 4,
+            max_grad_norm: None,
+            obs_normalization: NormalizerConfig::default(),
+            adam: AdamConfig::default(),
+        }
+    }
+}
+
+impl DaggerConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        validate_hidden("hidden", &self.hidden)?;
+        positive("learning_rate", self.learning_rate)?;
+        at_least_one("num_learning_epochs", self.num_learning_epochs)?;
+        at_least_one("num_mini_batches", self.num_mini_batches)?;
+        if let Some(norm) = self.max_grad_norm {
+            positive("max_grad_norm", norm)?;
+        }
+        validate_normalizer(&self.obs_normalization)?;
+        validate_adam(&self.adam)
+    }
+}
+
+fn config_error(field: &'static str, reason: impl Into<String>) -> LearnerError {
+    LearnerError::Config {
+        field,
+        reason: reason.into(),
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), LearnerError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(config_error(field, format!("must be finite and > 0, is {value}")))
+    }
+}
+
+fn non_negative(field: &'static str, value: f64) -> Result<(), LearnerError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(config_error(field, format!("must be finite and ≥ 0, is {value}")))
+    }
+}
+
+fn unit_interval(field: &'static str, value: f64) -> Result<(), LearnerError> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(config_error(field, format!("must lie in [0, 1], is {value}")))
+    }
+}
+
+fn at_least_one(field: &'static str, value: usize) -> Result<(), LearnerError> {
+    if value >= 1 {
+        Ok(())
+    } else {
+        Err(config_error(field, "must be ≥ 1"))
+    }
+}
+
+fn validate_hidden(field: &'static str, hidden: &[usize]) -> Result<(), LearnerError> {
+    if hidden.contains(&0) {
+        Err(config_error(field, format!("widths must be ≥ 1, are {hidden:?}")))
+    } else {
+        Ok(())
+    }
+}
+
+fn validate_normalizer(config: &NormalizerConfig) -> Result<(), LearnerError> {
+    if !(config.clip.is_finite() && config.clip > 0.0) {
+        return Err(config_error(
+            "obs_normalization.clip",
+            format!("must be finite and > 0, is {}", config.clip),
+        ));
+    }
+    if !(config.epsilon.is_finite() && config.epsilon >= 0.0) {
+        return Err(config_error(
+            "obs_normalization.epsilon",
+            format!("must be finite and ≥ 0, is {}", config.epsilon),
+        ));
+    }
+    Ok(())
+}
+
+fn validate_adam(config: &AdamConfig) -> Result<(), LearnerError> {
+    for (field, beta) in [("adam.beta1", config.beta1), ("adam.beta2", config.beta2)] {
+        if !(0.0..1.0).contains(&beta) {
+            return Err(config_error(field, format!("must lie in [0, 1), is {beta}")));
+        }
+    }
+    positive("adam.epsilon", config.epsilon)
+}
