@@ -20,8 +20,9 @@ pub enum LearnerError {
     /// A batch field has the wrong length or holds a non-finite value.
     #[error("batch field `{field}`: {reason}")]
     Batch { field: &'static str, reason: String },
-    /// An update produced a non-finite loss or gradient; the parameters were left unchanged.
-    #[error("non-finite {what} in update (parameters left unchanged)")]
+    /// A minibatch produced a non-finite loss or gradient; the update stopped before applying that step
+    /// (earlier minibatch steps of the same update remain applied).
+    #[error("non-finite {what} in a minibatch step; the update stopped before applying it")]
     NonFiniteUpdate { what: &'static str },
     /// The acting policy could not be encoded.
     #[error("acting policy: {0}")]
