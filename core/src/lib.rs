@@ -5,6 +5,7 @@ pub mod kinematics;
 pub mod math;
 pub mod metrics;
 pub mod obs;
+pub mod policy;
 pub mod randomization;
 pub mod reward;
 pub mod robot;
