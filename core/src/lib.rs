@@ -2,5 +2,6 @@
 
 pub mod kinematics;
 pub mod math;
+pub mod motion;
 pub mod robot;
 pub mod state;

@@ -1,0 +1,153 @@
+//! A named collection of clips, and the draw of (clip, start time) that begins each episode.
+
+use rand::Rng;
+
+use super::{MotionClip, MotionError};
+
+#[derive(Clone, Debug, Default)]
+pub struct MotionLibrary {
+    clips: Vec<MotionClip>,
+}
+
+impl MotionLibrary {
+    pub fn new() -> MotionLibrary {
+        MotionLibrary::default()
+    }
+
+    /// Adds a clip; names are unique within a library.
+    pub fn push(&mut self, clip: MotionClip) -> Result<(), MotionError> {
+        if self.index_of(&clip.name).is_some() {
+            return Err(MotionError::invalid(
+                &clip.name,
+                "the library already has a clip of this name",
+            ));
+        }
+        if !(clip.weight.is_finite() && clip.weight >= 0.0) {
+            return Err(MotionError::invalid(
+                &clip.name,
+                format!("weight {} is not >= 0", clip.weight),
+            ));
+        }
+        self.clips.push(clip);
+        Ok(())
+    }
+
+    pub fn clips(&self) -> &[MotionClip] {
+        &self.clips
+    }
+
+    pub fn len(&self) -> usize {
+        self.clips.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.clips.is_empty()
+    }
+
+    pub fn get(&self, index: usize) -> Option<&MotionClip> {
+        self.clips.get(index)
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&MotionClip> {
+        self.index_of(name).map(|i| &self.clips[i])
+    }
+
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.clips.iter().position(|c| c.name == name)
+    }
+
+    /// Sum of all clip durations in seconds.
+    pub fn total_duration(&self) -> f64 {
+        self.clips.iter().map(MotionClip::duration).sum()
+    }
+
+    /// Draws a clip index with probability proportional to its weight (uniformly when every weight is
+    /// zero). `None` for an empty library.
+    pub fn sample_clip<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<usize> {
+        if self.clips.is_empty() {
+            return None;
+        }
+        let total: f64 = self.clips.iter().map(|c| c.weight).sum();
+        if total <= 0.0 {
+            return Some(rng.random_range(0..self.clips.len()));
+        }
+        let mut x = rng.random::<f64>() * total;
+        for (i, c) in self.clips.iter().enumerate() {
+            if x < c.weight {
+                return Some(i);
+            }
+            x -= c.weight;
+        }
+        self.clips.iter().rposition(|c| c.weight > 0.0)
+    }
+
+    /// Draws the start of an episode: a clip by weight and a start time uniform over the clip (reference
+    /// state initialisation). A non-looping clip's start leaves at least `min_remaining` seconds of it
+    /// where the clip is that long.
+    pub fn sample_episode_start<R: Rng + ?Sized>(&self, rng: &mut R, min_remaining: f64) -> Option<(usize, f64)> {
+        let index = self.sample_clip(rng)?;
+        let clip = &self.clips[index];
+        let span = if clip.looping {
+            clip.duration()
+        } else {
+            (clip.duration() - min_remaining.max(0.0)).max(0.0)
+        };
+        let start = if span > 0.0 { rng.random::<f64>() * span } else { 0.0 };
+        Some((index, start))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::builtin;
+    use rand::SeedableRng;
+
+    #[test]
+    fn episode_starts_are_deterministic_for_a_seed() {
+        let lib = builtin::library();
+        let draw = |seed| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            (0..20)
+                .map(|_| lib.sample_episode_start(&mut rng, 1.0).unwrap())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(draw(7), draw(7));
+        assert_ne!(draw(7), draw(8));
+    }
+
+    #[test]
+    fn clips_are_drawn_by_weight_and_starts_stay_inside() {
+        let mut lib = builtin::library();
+        let mut clips: Vec<MotionClip> = lib.clips().iter().take(3).cloned().collect();
+        clips[0].weight = 0.0;
+        clips[1].weight = 1.0;
+        clips[2].weight = 3.0;
+        lib = MotionLibrary::new();
+        for c in clips {
+            lib.push(c).unwrap();
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut counts = [0usize; 3];
+        for _ in 0..4000 {
+            let (i, t) = lib.sample_episode_start(&mut rng, 1.0).unwrap();
+            counts[i] += 1;
+            let clip = lib.get(i).unwrap();
+            assert!(t >= 0.0 && t <= clip.duration());
+            if !clip.looping {
+                assert!(t <= clip.duration() - 1.0 + 1e-9);
+            }
+        }
+        assert_eq!(counts[0], 0);
+        let ratio = counts[2] as f64 / counts[1] as f64;
+        assert!((2.6..3.4).contains(&ratio), "{counts:?}");
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let lib = builtin::library();
+        let mut again = MotionLibrary::new();
+        again.push(lib.clips()[0].clone()).unwrap();
+        assert!(again.push(lib.clips()[0].clone()).is_err());
+    }
+}
