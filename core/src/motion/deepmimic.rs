@@ -274,7 +274,9 @@ pub fn parse_deepmimic(text: &str, file: &str, character: &DeepMimicCharacter) -
 
 fn quaternion(v: &[f64]) -> Result<DQuat, String> {
     let q = DQuat::from_xyzw(v[1], v[2], v[3], v[0]);
-    if (q.length() - 1.0).abs() > 1e-2 {
+    // DeepMimic's own clips hold quaternions with norms from 0.85 to 1.06 (it normalises on load); only
+    // values far from a rotation are errors.
+    if !(0.5..=1.5).contains(&q.length()) {
         return Err(format!("quaternion {v:?} has norm {:.4}, expected 1", q.length()));
     }
     Ok(q.normalize())
@@ -352,7 +354,7 @@ mod tests {
             ("", "m.txt:1: the file is empty"),
             ("{\"Frames\": [\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 1, 0, 0, 0]\n]}", "m.txt:2: frame 0: 12 values"),
             (
-                "{\"Frames\": [\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0],\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 2, 0, 0, 0, 0]\n]}",
+                "{\"Frames\": [\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0],\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 2.5, 0, 0, 0, 0]\n]}",
                 "m.txt:3: frame 1: quaternion",
             ),
             ("{\"Frames\": [\n[0.5, 1, 0.9, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0],\n", "m.txt:3: EOF"),

@@ -95,8 +95,9 @@ fn robot_right_shoulder() -> String {
     "right_shoulder_roll_link".into()
 }
 
-const BUILTIN: [(&str, &str); 3] = [
+const BUILTIN: [(&str, &str); 4] = [
     ("cmu", include_str!("mappings/cmu.toml")),
+    ("cmu_max", include_str!("mappings/cmu_max.toml")),
     ("cmu_daz", include_str!("mappings/cmu_daz.toml")),
     ("deepmimic", include_str!("mappings/deepmimic.toml")),
 ];
@@ -130,8 +131,8 @@ impl SkeletonMapping {
         Self::parse(&read_text(path)?, &path.display().to_string())
     }
 
-    /// A built-in mapping by name: `cmu` (standard CMU BVH), `cmu_daz` (Daz-friendly CMU BVH) or
-    /// `deepmimic`.
+    /// A built-in mapping by name: `cmu` (standard CMU BVH), `cmu_max` (its 3ds Max-friendly release),
+    /// `cmu_daz` (Daz-friendly CMU BVH) or `deepmimic`.
     pub fn builtin(name: &str) -> Option<SkeletonMapping> {
         BUILTIN
             .iter()

@@ -140,14 +140,15 @@ fn body_frames(hips: [DVec3; 2], shoulders: [DVec3; 2]) -> (Pose, Pose) {
 }
 
 /// The robot's and the human's segment lengths between consecutive mapped points (a point and the
-/// nearest mapped point up its robot chain), fitted by least squares: s = Σ h·r / Σ h².
+/// nearest mapped point up its robot chain, not counting points on the root body, which would join
+/// limbs to the trunk), fitted by least squares: s = Σ h·r / Σ h².
 fn fit_scale(model: &RobotModel, r: &Resolved, rest: &[DVec3], human: &[Vec<DVec3>]) -> Option<f64> {
     let mut hr = 0.0;
     let mut hh = 0.0;
     for b in 0..r.robot_points.len() {
         let body = r.robot_points[b].body;
         let parent = (0..r.robot_points.len())
-            .filter(|&a| a != b && model.is_ancestor(r.robot_points[a].body, body))
+            .filter(|&a| a != b && r.robot_points[a].body != 0 && model.is_ancestor(r.robot_points[a].body, body))
             .filter(|&a| r.robot_points[a].body != body || a < b)
             .max_by_key(|&a| (chain_depth(model, r.robot_points[a].body), std::cmp::Reverse(a)));
         let Some(a) = parent else { continue };
@@ -212,6 +213,30 @@ pub fn retarget(
     config: &RetargetConfig,
     name: &str,
 ) -> Result<MotionClip, MotionError> {
+    retarget_detailed(model, motion, mapping, config, name).map(|r| r.clip)
+}
+
+/// A retargeted clip with what it was fitted to.
+#[derive(Clone, Debug)]
+pub struct Retargeted {
+    pub clip: MotionClip,
+    /// The global scale applied to the human (after the mapping's unit scale).
+    pub scale: f64,
+    /// Per output frame, the target of every mapped point (world, metres), in mapping order, before
+    /// the clip was moved onto the ground.
+    pub targets: Vec<Vec<DVec3>>,
+    /// Per output frame, the solved robot points, in the same order and frame as `targets`.
+    pub fitted: Vec<Vec<DVec3>>,
+}
+
+/// [`retarget`], keeping the targets and fitted points (for inspection and tests).
+pub fn retarget_detailed(
+    model: &RobotModel,
+    motion: &HumanMotion,
+    mapping: &SkeletonMapping,
+    config: &RetargetConfig,
+    name: &str,
+) -> Result<Retargeted, MotionError> {
     let err = |message: String| MotionError::Retarget {
         file: motion.source.clone(),
         message,
@@ -311,6 +336,7 @@ pub fn retarget(
         root_rotations: Vec::with_capacity(frames),
         joint_positions: Vec::with_capacity(frames),
     };
+    let mut fitted = Vec::with_capacity(frames);
     let (mut error_sum, mut error_count, mut error_max, mut clamped) = (0.0, 0usize, 0.0f64, 0usize);
     for (i, targets) in human.iter().enumerate() {
         let previous = (i > 0).then(|| state.q.clone());
@@ -321,7 +347,8 @@ pub fn retarget(
         };
         let outcome = solver.solve(&mut state, targets, previous.as_deref(), iterations);
         clamped += outcome.at_limit as usize;
-        for (k, (p, t)) in solver.point_positions(&state).iter().zip(targets).enumerate() {
+        let points = solver.point_positions(&state);
+        for (k, (p, t)) in points.iter().zip(targets).enumerate() {
             if r.weights[k] > 0.0 {
                 let e = (*p - *t).length() * 1000.0;
                 error_sum += e;
@@ -329,6 +356,7 @@ pub fn retarget(
                 error_max = error_max.max(e);
             }
         }
+        fitted.push(points);
         solution.root_positions.push(state.root.translation);
         solution.root_rotations.push(state.root.rotation);
         solution.joint_positions.push(state.q.clone());
@@ -342,7 +370,12 @@ pub fn retarget(
         max_error_mm: error_max,
         clamped_frames: clamped,
     });
-    Ok(clip)
+    Ok(Retargeted {
+        clip,
+        scale,
+        targets: human,
+        fitted,
+    })
 }
 
 /// The lowest point of the feet in each frame.
