@@ -17,8 +17,8 @@ pub enum MotionError {
     /// Retargeting cannot proceed (a mapping names a joint the skeleton lacks, ...).
     #[error("{file}: {message}")]
     Retarget { file: String, message: String },
-    #[error("cannot read or write {file}: {source}")]
-    Io { file: String, source: std::io::Error },
+    #[error("cannot read or write {file}: {error}")]
+    Io { file: String, error: std::io::Error },
 }
 
 impl MotionError {
@@ -44,10 +44,10 @@ impl MotionError {
         }
     }
 
-    pub(crate) fn io(file: &Path, source: std::io::Error) -> MotionError {
+    pub(crate) fn io(file: &Path, error: std::io::Error) -> MotionError {
         MotionError::Io {
             file: file.display().to_string(),
-            source,
+            error,
         }
     }
 }

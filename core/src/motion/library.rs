@@ -56,6 +56,51 @@ impl MotionLibrary {
         self.clips.iter().position(|c| c.name == name)
     }
 
+    /// `base`, or `base_2`, `base_3`, ... when the library already has a clip of that name.
+    pub fn unique_name(&self, base: &str) -> String {
+        let mut name = base.to_string();
+        let mut n = 1;
+        while self.index_of(&name).is_some() {
+            n += 1;
+            name = format!("{base}_{n}");
+        }
+        name
+    }
+
+    /// A text table of the clips: name, frames, rate, duration, looping, weight and retarget fit.
+    pub fn summary_table(&self) -> String {
+        let width = self.clips.iter().map(|c| c.name.len()).max().unwrap_or(4).max(4);
+        let mut out = format!(
+            "{:<width$}  {:>7}  {:>5}  {:>8}  {:>4}  {:>6}  {:>8}  {:>8}  {:>7}\n",
+            "clip", "frames", "fps", "duration", "loop", "weight", "mean mm", "max mm", "clamped"
+        );
+        for c in &self.clips {
+            let (mean, max, clamped) = match c.fit {
+                Some(f) => (
+                    format!("{:.1}", f.mean_error_mm),
+                    format!("{:.1}", f.max_error_mm),
+                    f.clamped_frames.to_string(),
+                ),
+                None => ("-".into(), "-".into(), "-".into()),
+            };
+            out.push_str(&format!(
+                "{:<width$}  {:>7}  {:>5.1}  {:>7.2}s  {:>4}  {:>6.2}  {mean:>8}  {max:>8}  {clamped:>7}\n",
+                c.name,
+                c.num_frames(),
+                c.fps,
+                c.duration(),
+                if c.looping { "yes" } else { "no" },
+                c.weight,
+            ));
+        }
+        out.push_str(&format!(
+            "{} clips, {:.1} s in all\n",
+            self.len(),
+            self.total_duration()
+        ));
+        out
+    }
+
     /// Sum of all clip durations in seconds.
     pub fn total_duration(&self) -> f64 {
         self.clips.iter().map(MotionClip::duration).sum()
@@ -149,5 +194,16 @@ mod tests {
         let mut again = MotionLibrary::new();
         again.push(lib.clips()[0].clone()).unwrap();
         assert!(again.push(lib.clips()[0].clone()).is_err());
+        let name = &lib.clips()[0].name;
+        assert_eq!(again.unique_name(name), format!("{name}_2"));
+        assert_eq!(again.unique_name("other"), "other");
+    }
+
+    #[test]
+    fn summary_table_lists_every_clip() {
+        let lib = builtin::library();
+        let table = lib.summary_table();
+        assert_eq!(table.lines().count(), lib.len() + 2);
+        assert!(table.contains("walk_0.5mps"));
     }
 }

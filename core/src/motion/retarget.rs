@@ -139,14 +139,19 @@ fn body_frames(hips: [DVec3; 2], shoulders: [DVec3; 2]) -> (Pose, Pose) {
     (pelvis, torso)
 }
 
-/// The robot's and the human's segment lengths between consecutive mapped points (a point and the
-/// nearest mapped point up its robot chain, not counting points on the root body, which would join
-/// limbs to the trunk), fitted by least squares: s = Σ h·r / Σ h².
+/// The global scale: the robot's and the human's leg segment lengths between consecutive mapped points
+/// (a point and the nearest mapped point up its robot chain), fitted by least squares,
+/// s = Σ h·r / Σ h². Only the legs count: they decide step length and foot contact, and the H1's arms
+/// are proportionally longer than a person's.
 fn fit_scale(model: &RobotModel, r: &Resolved, rest: &[DVec3], human: &[Vec<DVec3>]) -> Option<f64> {
     let mut hr = 0.0;
     let mut hh = 0.0;
     for b in 0..r.robot_points.len() {
         let body = r.robot_points[b].body;
+        let on_leg = model.bodies[body].joint.is_some_and(|j| model.joints[j].lower_body);
+        if !on_leg {
+            continue;
+        }
         let parent = (0..r.robot_points.len())
             .filter(|&a| a != b && r.robot_points[a].body != 0 && model.is_ancestor(r.robot_points[a].body, body))
             .filter(|&a| r.robot_points[a].body != body || a < b)
