@@ -221,7 +221,7 @@ mod tests {
 
     #[test]
     fn mapping_errors_name_file_and_line() {
-        let text = include_str!("mappings/cmu.toml").replace("weight = 0.7", "weight = \"heavy\"");
+        let text = include_str!("mappings/cmu.toml").replace("weight = 0.3", "weight = \"heavy\"");
         let err = SkeletonMapping::parse(&text, "m.toml").unwrap_err().to_string();
         assert!(err.starts_with("m.toml:"), "{err}");
         let line: usize = err.split(':').nth(1).unwrap().parse().unwrap();
