@@ -358,31 +358,40 @@ mod tests {
     #[test]
     fn joints_stay_within_limits_when_targets_are_out_of_reach() {
         let model = RobotModel::h1();
-        let knee = model.joint_index("left_knee").unwrap();
-        let ankle_body = model.body_index("left_ankle_link").unwrap();
+        let body = |n: &str| model.body_index(n).unwrap();
+        let point = |n: &str| BodyPoint {
+            body: body(n),
+            offset: DVec3::ZERO,
+        };
+        // The pelvis and hips are pinned (heavy weights); the left ankle is asked to be in front of and
+        // above the hip, which needs the hip to pitch past its limit.
         let solver = IkSolver::new(
             &model,
-            vec![BodyPoint {
-                body: ankle_body,
-                offset: DVec3::ZERO,
-            }],
-            vec![1.0],
+            vec![
+                point("pelvis"),
+                point("left_hip_roll_link"),
+                point("right_hip_roll_link"),
+                point("left_ankle_link"),
+            ],
+            vec![100.0, 100.0, 100.0, 1.0],
             IkWeights {
                 smoothness: 0.0,
                 posture: 1e-4,
             },
         );
-        // A target above the hip cannot be reached by the leg alone; the root is free though, so pin the
-        // problem by asking for the ankle far in front of the (zero) root at hip height.
-        let mut state = IkState {
-            root: Pose::IDENTITY,
+        let rest = IkState {
+            root: Pose::from_translation(DVec3::new(0.0, 0.0, 1.0)),
             q: model.default_q(),
         };
-        let outcome = solver.solve(&mut state, &[DVec3::new(5.0, 0.0, 0.0)], None, 50);
+        let mut targets = solver.point_positions(&rest);
+        targets[3] = DVec3::new(0.6, 0.2, 1.3);
+        let mut state = rest.clone();
+        let outcome = solver.solve(&mut state, &targets, None, 50);
         for (v, j) in state.q.iter().zip(&model.joints) {
             assert!(*v >= j.lower && *v <= j.upper, "{} = {v}", j.name);
         }
-        assert!(state.q[knee] >= model.joints[knee].lower);
-        assert!(outcome.iterations > 0);
+        assert!(outcome.at_limit);
+        let hip = model.joint_index("left_hip_pitch").unwrap();
+        assert_eq!(state.q[hip], model.joints[hip].lower);
     }
 }

@@ -44,8 +44,8 @@ struct Resolved {
     human_joints: Vec<usize>,
     weights: Vec<f64>,
     offsets: Vec<OffsetFrame>,
-    /// Indices into the point list of the frame-defining points (left hip, right hip, left shoulder,
-    /// right shoulder) on the robot and the human joints for them.
+    /// The points that define the pelvis and torso frames (left hip, right hip, left shoulder, right
+    /// shoulder), on the robot and as human joint indices.
     robot_frame: [BodyPoint; 4],
     human_frame: [usize; 4],
 }
