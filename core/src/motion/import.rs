@@ -91,3 +91,44 @@ fn find_character(motion: &Path) -> Option<PathBuf> {
     .map(|n| dir.join(n))
     .find(|p| p.is_file())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_temp(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("hover_import_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_skeleton_no_mapping_fits_is_an_error_naming_the_file_and_its_joints() {
+        let text = "HIERARCHY\nROOT Pelvis\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition \
+                    Zrotation Yrotation Xrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 1\n\
+                    Frame Time: 0.1\n0 0 0 0 0 0\n";
+        let path = write_temp("alien.bvh", text);
+        let err = import_file(&RobotModel::h1(), &path, &ImportOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with(&path.display().to_string()), "{err}");
+        assert!(
+            err.contains("no built-in mapping") && err.contains("Pelvis, Pelvis_end"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn unknown_extensions_and_missing_files_are_errors() {
+        let model = RobotModel::h1();
+        let err = import_file(&model, Path::new("motion.fbx"), &ImportOptions::default()).unwrap_err();
+        assert!(
+            err.to_string().starts_with("motion.fbx: unknown motion format"),
+            "{err}"
+        );
+        let err = import_file(&model, Path::new("missing.bvh"), &ImportOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("missing.bvh"), "{err}");
+    }
+}

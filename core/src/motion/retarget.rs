@@ -368,7 +368,10 @@ pub fn retarget_detailed(
     }
 
     put_feet_on_ground(model, &mut solution, config.ground_height);
-    let mut clip = MotionClip::new(model, name, config.fps, motion.looping, solution)
+    // A cyclic source whose root does not come back (a walk cycle that advances) would jump back on
+    // wrapping, so it loops only when the robot's end pose meets its start.
+    let looping = motion.looping && closes_cycle(&solution);
+    let mut clip = MotionClip::new(model, name, config.fps, looping, solution)
         .map_err(|e| err(format!("the retargeted clip is invalid: {e}")))?;
     clip.fit = Some(FitReport {
         mean_error_mm: error_sum / error_count.max(1) as f64,
@@ -381,6 +384,14 @@ pub fn retarget_detailed(
         targets: human,
         fitted,
     })
+}
+
+/// The root's last frame is within 5 cm and 0.1 rad of its first (so wrapping around is smooth).
+fn closes_cycle(frames: &ClipFrames) -> bool {
+    let (first, last) = (0, frames.root_positions.len() - 1);
+    let distance = (frames.root_positions[last] - frames.root_positions[first]).length();
+    let angle = frames.root_rotations[last].angle_between(frames.root_rotations[first]);
+    distance < 0.05 && angle < 0.1
 }
 
 /// The lowest point of the feet in each frame.

@@ -284,3 +284,35 @@ fn a_mapping_naming_a_missing_joint_is_an_error_naming_the_file() {
         .to_string();
     assert!(err.contains("'wing' is neither a keypoint"), "{err}");
 }
+
+#[test]
+fn a_cyclic_source_loops_only_when_its_root_comes_back() {
+    let model = RobotModel::h1();
+    let walking = known_motion(&model, 30, 30.0);
+    let mut motion = parse_bvh(&robot_bvh(&model, &walking, 30.0), "walk.bvh").unwrap();
+    motion.looping = true;
+    let clip = retarget(
+        &model,
+        &motion,
+        &robot_mapping(&model),
+        &RetargetConfig::default(),
+        "walk",
+    )
+    .unwrap();
+    assert!(!clip.looping, "an advancing cycle must not wrap");
+    let mut still = walking.clone();
+    for s in &mut still {
+        s.root = walking[0].root;
+    }
+    let mut motion = parse_bvh(&robot_bvh(&model, &still, 30.0), "still.bvh").unwrap();
+    motion.looping = true;
+    let clip = retarget(
+        &model,
+        &motion,
+        &robot_mapping(&model),
+        &RetargetConfig::default(),
+        "still",
+    )
+    .unwrap();
+    assert!(clip.looping);
+}
