@@ -30,7 +30,7 @@ pub fn library() -> MotionLibrary {
 /// the torso link frame from 0.03 m to 0.47 m up): a hand closer than the box's half width is inside
 /// the torso.
 pub fn hand_torso_clearance(model: &RobotModel, poses: &[Pose], hand: DVec3) -> f64 {
-    let torso = model.body_index("torso_link").map_or(0, |b| b);
+    let torso = model.body_index("torso_link").unwrap_or(0);
     let local = poses[torso].inverse().transform_point(hand);
     let z = local.z.clamp(0.03, 0.47);
     (local - DVec3::new(0.0, 0.0, z)).length()

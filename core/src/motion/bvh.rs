@@ -116,7 +116,8 @@ pub fn parse_bvh(text: &str, file: &str) -> Result<HumanMotion, MotionError> {
     let first_frame_line = tokens.line();
     let lines: Vec<&str> = text.lines().collect();
     let declared = declared as usize;
-    let mut positions = Vec::with_capacity(declared);
+    // The declared count is untrusted: reserve no more than the file's lines can hold.
+    let mut positions = Vec::with_capacity(declared.min(lines.len()));
     let mut values = Vec::with_capacity(channels);
     let mut line_no = first_frame_line;
     while positions.len() < declared {
@@ -161,7 +162,7 @@ pub fn parse_bvh(text: &str, file: &str) -> Result<HumanMotion, MotionError> {
         source: file.to_string(),
         joint_names: joints.iter().map(|j| j.name.clone()).collect(),
         parents: joints.iter().map(|j| j.parent).collect(),
-        times: (0..declared).map(|i| i as f64 * frame_time).collect(),
+        times: (0..positions.len()).map(|i| i as f64 * frame_time).collect(),
         positions,
         looping: false,
     })
@@ -362,6 +363,10 @@ Frame Time: 0.5
                 "e.bvh:6: joint 'Hips': unexpected 'JOIN'",
             ),
             (SMALL[..120].to_string(), "e.bvh:"),
+            (
+                SMALL.replace("Frames: 2", "Frames: 1000000000000"),
+                "e.bvh:20: the file is truncated",
+            ),
         ];
         for (text, expected) in cases {
             let err = parse_bvh(&text, "e.bvh").unwrap_err().to_string();

@@ -119,13 +119,18 @@ impl NpyArray {
         let descr = descr.trim_matches(|c| c == '\'' || c == '"');
         let fortran = header_value(header, "fortran_order").ok_or("the .npy header has no 'fortran_order'")?;
         let shape = parse_shape(header_value(header, "shape").ok_or("the .npy header has no 'shape'")?)?;
-        let count: usize = shape.iter().product();
+        let count = shape
+            .iter()
+            .try_fold(1usize, |n, &d| n.checked_mul(d))
+            .ok_or_else(|| format!("shape {shape:?} is too large"))?;
         if fortran.trim() == "True" && shape.len() > 1 {
             return Err("Fortran-order arrays are not supported; save with C order".into());
         }
         let body = &bytes[body_start..];
         let need = |width: usize| -> Result<&[u8], String> {
-            body.get(..count * width)
+            count
+                .checked_mul(width)
+                .and_then(|n| body.get(..n))
                 .ok_or_else(|| format!("data is truncated: {} bytes for shape {shape:?} of {descr}", body.len()))
         };
         let data = match descr {
@@ -258,5 +263,10 @@ mod tests {
         c.extend_from_slice(&(header.len() as u16).to_le_bytes());
         c.extend_from_slice(header.as_bytes());
         assert!(NpyArray::from_bytes(&c).unwrap_err().contains("unsupported dtype"));
+        let mut huge = b"\x93NUMPY\x01\x00".to_vec();
+        let header = "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296, 16), }\n";
+        huge.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        huge.extend_from_slice(header.as_bytes());
+        assert!(NpyArray::from_bytes(&huge).unwrap_err().contains("too large"));
     }
 }

@@ -219,7 +219,8 @@ fn read_members(bytes: &[u8], file: &str) -> Result<Members, MotionError> {
             .map_err(|e| MotionError::format(file, format!("zip member {i}: {e}")))?;
         let name = member.name().to_string();
         let Some(key) = name.strip_suffix(".npy") else { continue };
-        let mut data = Vec::with_capacity(member.size() as usize);
+        // The declared size is untrusted; a stored member cannot exceed the archive.
+        let mut data = Vec::with_capacity(member.size().min(bytes.len() as u64) as usize);
         member
             .read_to_end(&mut data)
             .map_err(|e| MotionError::format(file, format!("array '{key}': {e}")))?;
