@@ -52,7 +52,7 @@ fn assert_walks(model: &RobotModel, clip: &MotionClip, min_travel: f64) {
         gait.lift_changes
     );
     let fit = clip.fit.unwrap();
-    assert!(fit.mean_error_mm < 40.0, "{}: {fit:?}", clip.name);
+    assert!(fit.mean_error_mm < 20.0, "{}: {fit:?}", clip.name);
 }
 
 #[test]

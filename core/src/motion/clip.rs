@@ -9,8 +9,8 @@ use crate::robot::RobotModel;
 use crate::state::MotionFrame;
 
 /// How well a retargeted clip fits its source motion: distances between the robot's mapped points and
-/// their targets (the scaled human points, moved by the mapping's rest offsets), measured as solved,
-/// before the clip is moved vertically onto the ground.
+/// their targets (the scaled human points, moved by the mapping's rest offsets and limb lengths),
+/// measured as solved, before the clip is moved vertically onto the ground.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitReport {
     /// Mean over frames and matched points of the keypoint position error (mm).

@@ -7,7 +7,8 @@
 //!   links)
 //! - `[robot_points.<name>]` with `body` and `offset`: robot points that are not keypoints (toes)
 //! - `[[points]]` with `robot` (a keypoint or robot point), `human` (a joint of the source skeleton),
-//!   `weight` (default 1) and `offset` (`"none"`, `"lateral"` or `"torso"`, see [`OffsetFrame`]).
+//!   `weight` (default 1) and `offset` (`"none"`, `"lateral"`, `"torso"` or `"limb"`, see
+//!   [`OffsetFrame`]).
 //!
 //! Only anatomically corresponding points are listed; the robot's proportions differ from a human's, and
 //! [`OffsetFrame`] corrects the two differences that matter most (leg spacing, torso proportions).
@@ -34,6 +35,10 @@ pub enum OffsetFrame {
     /// The point keeps the robot's position relative to its torso frame (hips to shoulders): for the
     /// shoulders and head, which are rigid with the torso but where the robot's torso is longer.
     Torso,
+    /// The point keeps the human's direction from the previous mapped point of its chain (the nearest
+    /// one up the robot's kinematic chain) at the robot's segment length: for elbows and hands, as the
+    /// H1's arms are proportionally longer than a person's.
+    Limb,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -221,7 +226,7 @@ mod tests {
 
     #[test]
     fn mapping_errors_name_file_and_line() {
-        let text = include_str!("mappings/cmu.toml").replace("weight = 0.3", "weight = \"heavy\"");
+        let text = include_str!("mappings/cmu.toml").replace("weight = 0.7", "weight = \"heavy\"");
         let err = SkeletonMapping::parse(&text, "m.toml").unwrap_err().to_string();
         assert!(err.starts_with("m.toml:"), "{err}");
         let line: usize = err.split(':').nth(1).unwrap().parse().unwrap();

@@ -1,6 +1,6 @@
 //! Retargeting a human motion to the robot (HOVER's Steps 1–3, with a skeleton mapping in place of
 //! SMPL): convert axes and units, fit one global scale, move points that differ anatomically by a
-//! constant rest offset, solve each frame's root pose and joint angles by inverse kinematics (joint
+//! constant rest offset or limb length, solve each frame's root pose and joint angles by inverse kinematics (joint
 //! limits, warm start and smoothness), then put the feet on the ground.
 
 use super::ik::{BodyPoint, IkSolver, IkState, IkWeights};
@@ -152,17 +152,24 @@ fn fit_scale(model: &RobotModel, r: &Resolved, rest: &[DVec3], human: &[Vec<DVec
         if !on_leg {
             continue;
         }
-        let parent = (0..r.robot_points.len())
-            .filter(|&a| a != b && r.robot_points[a].body != 0 && model.is_ancestor(r.robot_points[a].body, body))
-            .filter(|&a| r.robot_points[a].body != body || a < b)
-            .max_by_key(|&a| (chain_depth(model, r.robot_points[a].body), std::cmp::Reverse(a)));
-        let Some(a) = parent else { continue };
+        let Some(a) = chain_parent(model, r, b) else { continue };
         let robot_length = (rest[b] - rest[a]).length();
         let human_length = human.iter().map(|f| (f[b] - f[a]).length()).sum::<f64>() / human.len() as f64;
         hr += human_length * robot_length;
         hh += human_length * human_length;
     }
     (hh > 0.0).then(|| hr / hh)
+}
+
+/// The mapped point before point `b` on its robot chain: the one on the nearest ancestor body (an
+/// earlier point of the same body counts), never one on the root body, which would join limbs to the
+/// trunk.
+fn chain_parent(model: &RobotModel, r: &Resolved, b: usize) -> Option<usize> {
+    let body = r.robot_points[b].body;
+    (0..r.robot_points.len())
+        .filter(|&a| a != b && r.robot_points[a].body != 0 && model.is_ancestor(r.robot_points[a].body, body))
+        .filter(|&a| r.robot_points[a].body != body || a < b)
+        .max_by_key(|&a| (chain_depth(model, r.robot_points[a].body), std::cmp::Reverse(a)))
 }
 
 fn chain_depth(model: &RobotModel, mut body: usize) -> usize {
@@ -312,12 +319,28 @@ pub fn retarget_detailed(
             .sum::<DVec3>()
             / frames as f64;
         let offset = match r.offsets[k] {
-            OffsetFrame::None => continue,
+            OffsetFrame::None | OffsetFrame::Limb => continue,
             OffsetFrame::Lateral => DVec3::new(0.0, robot_local.y - human_local.y, 0.0),
             OffsetFrame::Torso => robot_local - human_local,
         };
         for (f, points) in frames_of.iter().zip(&mut human) {
             points[k] += pick(f).rotation * offset;
+        }
+    }
+
+    // Limb points: the human's direction from the chain parent, the robot's length. Parents come first
+    // in chain order, so a hand follows its already moved elbow.
+    let mut limbs: Vec<(usize, usize)> = (0..r.robot_points.len())
+        .filter(|&k| r.offsets[k] == OffsetFrame::Limb)
+        .filter_map(|k| chain_parent(model, &r, k).map(|a| (k, a)))
+        .collect();
+    limbs.sort_by_key(|&(k, _)| chain_depth(model, r.robot_points[k].body));
+    let original = human.clone();
+    for (k, a) in limbs {
+        let length = (rest[k] - rest[a]).length();
+        for (points, source) in human.iter_mut().zip(&original) {
+            let direction = (source[k] - source[a]).try_normalize().unwrap_or(DVec3::NEG_Z);
+            points[k] = points[a] + direction * length;
         }
     }
 
