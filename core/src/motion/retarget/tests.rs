@@ -237,6 +237,10 @@ fn bvh_written_from_robot_kinematics_retargets_to_its_joint_angles() {
             worst_point = worst_point.max((*a - b).length());
         }
     }
+    eprintln!(
+        "round trip: {fit:?}, worst keypoint {:.2} mm, worst joint {worst_joint:.4} rad",
+        worst_point * 1e3
+    );
     assert!(worst_point <= 0.010, "worst keypoint error {worst_point} m");
     assert!(worst_joint <= 0.03, "worst joint error {worst_joint} rad");
 }
