@@ -72,6 +72,10 @@ fn oracle_actor_mean_matches_tch_at_913_to_19() {
     let found = policy.forward(&test_observations, 64).unwrap();
     let error = max_abs_error(&expected, &found);
     assert!(error <= TOLERANCE, "max abs error {error}");
+    // Single rows take the matrix-vector path.
+    let single = learner.mean_actions(&test_observations[..913], 1).unwrap();
+    let error = max_abs_error(&single, &policy.forward(&test_observations[..913], 1).unwrap());
+    assert!(error <= TOLERANCE, "batch 1: max abs error {error}");
     let log_std = hover_learner::tensor_util::to_f32_vec(learner.model().log_std()).unwrap();
     assert_eq!(policy.log_std(), Some(log_std.as_slice()));
     // The normaliser moved away from (0, 1), so the check covers it.
@@ -109,4 +113,7 @@ fn student_matches_tch_at_1782_to_19() {
     let found = policy.forward(&test_observations, 64).unwrap();
     let error = max_abs_error(&expected, &found);
     assert!(error <= TOLERANCE, "max abs error {error}");
+    let single = learner.act(&test_observations[..1782], 1).unwrap();
+    let error = max_abs_error(&single, &policy.forward(&test_observations[..1782], 1).unwrap());
+    assert!(error <= TOLERANCE, "batch 1: max abs error {error}");
 }

@@ -117,15 +117,27 @@ impl MlpPolicy {
     }
 }
 
+/// Below this batch size a direct matrix-vector product beats packing W for a GEMM on every call.
+const MATRIX_VECTOR_MAX_BATCH: usize = 4;
+
 /// y = x Wᵀ + b for row-major x `[batch, in]`, W `[out, in]`, y `[batch, out]`.
 fn dense(layer: &DenseWeights, x: &[f32], batch: usize, y: &mut [f32]) {
     debug_assert_eq!(x.len(), batch * layer.inputs);
     debug_assert_eq!(y.len(), batch * layer.outputs);
+    if batch <= MATRIX_VECTOR_MAX_BATCH {
+        for (x_row, y_row) in x.chunks_exact(layer.inputs).zip(y.chunks_exact_mut(layer.outputs)) {
+            for ((y_value, w_row), bias) in y_row
+                .iter_mut()
+                .zip(layer.weight.chunks_exact(layer.inputs))
+                .zip(&layer.bias)
+            {
+                *y_value = dot(w_row, x_row) + bias;
+            }
+        }
+        return;
+    }
     for row in y.chunks_exact_mut(layer.outputs) {
         row.copy_from_slice(&layer.bias);
-    }
-    if batch == 0 {
-        return;
     }
     // SAFETY: the pointers cover exactly the strided extents given: x is batch × inputs (row stride inputs),
     // W read transposed is inputs × outputs (row stride 1, column stride inputs), y is batch × outputs;
@@ -148,6 +160,25 @@ fn dense(layer: &DenseWeights, x: &[f32], batch: usize, y: &mut [f32]) {
             1,
         );
     }
+}
+
+/// Dot product with eight independent accumulators, so the compiler can keep them in one SIMD register.
+#[inline]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let (a_chunks, b_chunks) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = a_chunks
+        .remainder()
+        .iter()
+        .zip(b_chunks.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (a8, b8) in a_chunks.zip(b_chunks) {
+        for lane in 0..8 {
+            lanes[lane] += a8[lane] * b8[lane];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
 
 /// ELU with α = 1.

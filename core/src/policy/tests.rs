@@ -175,3 +175,14 @@ fn forward_into_reuses_scratch_with_identical_results() {
     assert_eq!(first, second);
     assert_eq!(first, policy.forward(&obs, 2).unwrap());
 }
+
+#[test]
+fn batched_and_single_row_paths_agree() {
+    let policy = MlpPolicy::from_weights(tiny_weights()).unwrap();
+    let obs: Vec<f32> = (0..16).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
+    let batched = policy.forward(&obs, 8).unwrap();
+    for (row, expected) in obs.chunks_exact(2).zip(&batched) {
+        let single = policy.forward(row, 1).unwrap();
+        assert!((single[0] - expected).abs() < 1e-6, "{single:?} vs {expected}");
+    }
+}
