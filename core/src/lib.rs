@@ -4,6 +4,7 @@ pub mod command;
 pub mod kinematics;
 pub mod math;
 pub mod metrics;
+pub mod motion;
 pub mod obs;
 pub mod policy;
 pub mod randomization;
