@@ -1,0 +1,77 @@
+//! `hover-train`: trains the oracle with PPO and distils the student with DAgger, in one process.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use hover_train::{distill_student, train_oracle, RunConfig};
+
+#[derive(Parser)]
+#[command(version, about = "Train a HOVER oracle and distil its student in one process")]
+struct Cli {
+    /// Run configuration (TOML); the defaults when absent.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Dotted overrides, e.g. `--set ppo.learning_rate=3e-4 --set env.num_envs=64`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Where the run writes its resolved config, curves and checkpoints.
+    #[arg(long, default_value = "runs/latest")]
+    out: PathBuf,
+    /// Which phases to run.
+    #[arg(long, value_enum, default_value = "all")]
+    phases: Phases,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Phases {
+    Oracle,
+    All,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let config = RunConfig::load(cli.config.as_deref(), &cli.overrides)?;
+    std::fs::create_dir_all(&cli.out).with_context(|| format!("creating {}", cli.out.display()))?;
+    let resolved = cli.out.join("config.toml");
+    std::fs::write(&resolved, config.to_toml()?).with_context(|| format!("writing {}", resolved.display()))?;
+    println!(
+        "run '{}': {} environments, writing to {}",
+        config.name,
+        config.env.num_envs,
+        cli.out.display()
+    );
+
+    let oracle = train_oracle(&config, &cli.out, |it| {
+        println!(
+            "oracle {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | tracking/step {:>6.3} | \
+             value loss {:>8.4} | kl {:>6.4} | lr {:.1e} | {:>5.0} steps/s",
+            it.iteration,
+            it.elapsed_s,
+            it.episodes.mean_return,
+            it.episodes.mean_length,
+            it.episodes.survival,
+            it.mean_tracking_reward,
+            it.stats.mean_value_loss,
+            it.stats.mean_kl,
+            it.stats.learning_rate,
+            it.fps
+        );
+    })?;
+    if matches!(cli.phases, Phases::Oracle) {
+        return Ok(());
+    }
+    distill_student(&config, &oracle, &cli.out, |it| {
+        println!(
+            "distill {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | loss {:>8.4} | {:>5.0} steps/s",
+            it.iteration,
+            it.elapsed_s,
+            it.episodes.mean_return,
+            it.episodes.mean_length,
+            it.episodes.survival,
+            it.stats.mean_loss,
+            it.fps
+        );
+    })?;
+    Ok(())
+}

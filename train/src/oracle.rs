@@ -1,0 +1,175 @@
+//! The oracle phase: PPO on the teacher observation, rolled out in the vectorised environment.
+
+use std::path::Path;
+use std::time::Instant;
+
+use hover_actor::env::{ObservationSet, VecEnv};
+use hover_core::reward::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
+use hover_core::robot::RobotModel;
+use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
+
+use crate::log::{CsvLog, EpisodeSummary};
+use crate::{load_motions, RunConfig, TrainError};
+
+/// What one oracle iteration reports.
+#[derive(Clone, Debug)]
+pub struct OracleIteration {
+    pub iteration: u64,
+    pub stats: PpoStats,
+    pub episodes: EpisodeSummary,
+    /// Mean per-step sum of the task (tracking) reward terms.
+    pub mean_tracking_reward: f64,
+    pub mean_step_reward: f64,
+    /// Environment steps per second over the iteration (collection and update).
+    pub fps: f64,
+    pub elapsed_s: f64,
+}
+
+const COLUMNS: [&str; 12] = [
+    "iteration",
+    "Train/mean_reward",
+    "Train/mean_episode_length",
+    "Train/survival",
+    "Train/mean_step_reward",
+    "Train/mean_tracking_reward",
+    "Loss/value_function",
+    "Loss/surrogate",
+    "Loss/entropy",
+    "Policy/mean_kl",
+    "Loss/learning_rate",
+    "Perf/total_fps",
+];
+
+/// Trains the oracle for the configured iterations or minutes; writes `progress.csv` and the final
+/// checkpoint (`oracle/`) under `out`, calling `report` after every iteration.
+pub fn train_oracle(
+    config: &RunConfig,
+    out: &Path,
+    mut report: impl FnMut(&OracleIteration),
+) -> Result<PpoLearner, TrainError> {
+    let model = RobotModel::h1();
+    let motions = load_motions(&config.motions, &model)?;
+    let mut env_config = config.env.clone();
+    env_config.observations = ObservationSet {
+        teacher: true,
+        critic: true,
+        student: false,
+    };
+    let mut env = VecEnv::new(&model, &env_config, motions)?;
+    let dims = PpoDims {
+        observations: env.teacher_layout().teacher.len(),
+        critic_observations: env.teacher_layout().critic.len(),
+        actions: env.num_actions(),
+    };
+    let mut learner = PpoLearner::new(config.ppo.clone(), dims)?;
+    std::fs::create_dir_all(out).map_err(|source| TrainError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let mut csv = CsvLog::create(&out.join("oracle_progress.csv"), &COLUMNS)?;
+    let task_terms: Vec<usize> = RewardTerm::ALL
+        .iter()
+        .filter(|t| t.group() == RewardGroup::Task)
+        .map(|t| t.index())
+        .collect();
+
+    let started = Instant::now();
+    let schedule = &config.schedule;
+    for iteration in 0..schedule.oracle_iterations {
+        if started.elapsed().as_secs_f64() > schedule.oracle_minutes * 60.0 {
+            break;
+        }
+        let iteration_started = Instant::now();
+        let rollout = collect(&mut env, &mut learner, schedule.steps_per_env, &task_terms)?;
+        let stats = learner.update(&rollout.batch)?;
+        let samples = rollout.batch.samples() as f64;
+        let record = OracleIteration {
+            iteration,
+            stats,
+            episodes: EpisodeSummary::of(&rollout.episodes),
+            mean_tracking_reward: rollout.tracking_reward / samples,
+            mean_step_reward: rollout.batch.rewards.iter().map(|r| f64::from(*r)).sum::<f64>() / samples,
+            fps: samples / iteration_started.elapsed().as_secs_f64(),
+            elapsed_s: started.elapsed().as_secs_f64(),
+        };
+        let s = &record.stats;
+        csv.row(&[
+            iteration as f64,
+            record.episodes.mean_return,
+            record.episodes.mean_length,
+            record.episodes.survival,
+            record.mean_step_reward,
+            record.mean_tracking_reward,
+            s.mean_value_loss,
+            s.mean_surrogate_loss,
+            s.mean_entropy,
+            s.mean_kl,
+            s.learning_rate,
+            record.fps,
+        ])
+        .map_err(|source| TrainError::Io {
+            path: out.join("oracle_progress.csv"),
+            source,
+        })?;
+        report(&record);
+        if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
+            learner.checkpoint()?.write_to_dir(&out.join("oracle"))?;
+        }
+    }
+    learner.checkpoint()?.write_to_dir(&out.join("oracle"))?;
+    Ok(learner)
+}
+
+struct Rollout {
+    batch: RolloutBatch,
+    episodes: Vec<hover_actor::env::EpisodeStats>,
+    tracking_reward: f64,
+}
+
+/// Steps every environment `steps` times with the learner's stochastic policy.
+fn collect(
+    env: &mut VecEnv,
+    learner: &mut PpoLearner,
+    steps: usize,
+    task_terms: &[usize],
+) -> Result<Rollout, TrainError> {
+    let n = env.num_envs();
+    let mut batch = RolloutBatch {
+        steps,
+        envs: n,
+        ..RolloutBatch::default()
+    };
+    let mut episodes = Vec::new();
+    let mut tracking_reward = 0.0;
+    for _ in 0..steps {
+        let (teacher, critic) = (env.buffers().teacher.clone(), env.buffers().critic.clone());
+        let sample = learner.act(&teacher, &critic, n)?;
+        let out = env.step(&sample.actions)?;
+        let final_values = if out.truncated.iter().any(|&t| t) {
+            learner.values(&out.final_critic, n)?
+        } else {
+            vec![0.0; n]
+        };
+        for row in out.reward_terms.chunks(NUM_REWARD_TERMS) {
+            tracking_reward += task_terms.iter().map(|&t| f64::from(row[t])).sum::<f64>();
+        }
+        batch.observations.extend_from_slice(&teacher);
+        batch.critic_observations.extend_from_slice(&critic);
+        batch.actions.extend_from_slice(&sample.actions);
+        batch.log_probs.extend_from_slice(&sample.log_probs);
+        batch.action_means.extend_from_slice(&sample.action_means);
+        batch.action_stds.extend_from_slice(&sample.action_stds);
+        batch.values.extend_from_slice(&sample.values);
+        batch.rewards.extend_from_slice(&out.rewards);
+        batch.terminated.extend_from_slice(&out.terminated);
+        batch.truncated.extend_from_slice(&out.truncated);
+        batch.final_values.extend_from_slice(&final_values);
+        episodes.extend(out.finished.iter().map(|(_, s)| s.clone()));
+    }
+    batch.last_values = learner.values(&env.buffers().critic, n)?;
+    Ok(Rollout {
+        batch,
+        episodes,
+        tracking_reward,
+    })
+}

@@ -1,0 +1,51 @@
+//! The shipped configurations load, and a tiny run trains, distils and leaves checkpoints.
+
+use std::path::Path;
+
+use hover_learner::Checkpoint;
+use hover_train::{distill_student, train_oracle, RunConfig};
+
+fn config_path(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs").join(name)
+}
+
+#[test]
+fn quickstart_config_loads() {
+    let config = RunConfig::load(Some(&config_path("quickstart.toml")), &[]).unwrap();
+    assert_eq!(config.name, "quickstart");
+    assert!(config.env.rewards.scale_by_dt);
+}
+
+#[test]
+fn tiny_run_trains_distils_and_checkpoints() {
+    let overrides: Vec<String> = [
+        "env.num_envs=2",
+        "schedule.steps_per_env=4",
+        "schedule.oracle_iterations=2",
+        "schedule.distill_iterations=2",
+        "ppo.actor_hidden=[32]",
+        "ppo.critic_hidden=[32]",
+        "dagger.hidden=[32]",
+    ]
+    .map(String::from)
+    .to_vec();
+    let config = RunConfig::load(Some(&config_path("quickstart.toml")), &overrides).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let mut oracle_iterations = 0;
+    let oracle = train_oracle(&config, out.path(), |_| oracle_iterations += 1).unwrap();
+    assert_eq!(oracle_iterations, 2);
+    assert_eq!(oracle.iteration(), 2);
+    let mut distill_iterations = 0;
+    distill_student(&config, &oracle, out.path(), |it| {
+        distill_iterations += 1;
+        assert!(it.stats.mean_loss.is_finite());
+    })
+    .unwrap();
+    assert_eq!(distill_iterations, 2);
+    for dir in ["oracle", "student"] {
+        Checkpoint::read_from_dir(&out.path().join(dir)).unwrap().verify().unwrap();
+    }
+    let csv = std::fs::read_to_string(out.path().join("oracle_progress.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3);
+    assert!(csv.starts_with("iteration,Train/mean_reward,Train/mean_episode_length"));
+}
