@@ -43,7 +43,10 @@ fn tiny_run_trains_distils_and_checkpoints() {
     .unwrap();
     assert_eq!(distill_iterations, 2);
     for dir in ["oracle", "student"] {
-        Checkpoint::read_from_dir(&out.path().join(dir)).unwrap().verify().unwrap();
+        Checkpoint::read_from_dir(&out.path().join(dir))
+            .unwrap()
+            .verify()
+            .unwrap();
     }
     let csv = std::fs::read_to_string(out.path().join("oracle_progress.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3);
