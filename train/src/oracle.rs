@@ -20,6 +20,10 @@ pub struct OracleIteration {
     /// Mean per-step sum of the task (tracking) reward terms.
     pub mean_tracking_reward: f64,
     pub mean_step_reward: f64,
+    /// Mean per-step weighted value of each reward term, by [`RewardTerm::index`].
+    pub mean_terms: [f64; NUM_REWARD_TERMS],
+    /// Environments reset because of a non-finite value, since the start.
+    pub non_finite_resets: u64,
     /// Environment steps per second over the iteration (collection and update).
     pub fps: f64,
     pub elapsed_s: f64,
@@ -66,7 +70,17 @@ pub fn train_oracle(
         path: out.to_path_buf(),
         source,
     })?;
-    let mut csv = CsvLog::create(&out.join("oracle_progress.csv"), &COLUMNS)?;
+    let term_columns: Vec<String> = RewardTerm::ALL
+        .iter()
+        .map(|t| format!("Episode_Reward/{}", t.name()))
+        .collect();
+    let columns: Vec<&str> = COLUMNS
+        .iter()
+        .copied()
+        .chain(term_columns.iter().map(String::as_str))
+        .chain(["Env/non_finite_resets"])
+        .collect();
+    let mut csv = CsvLog::create(&out.join("oracle_progress.csv"), &columns)?;
     let task_terms: Vec<usize> = RewardTerm::ALL
         .iter()
         .filter(|t| t.group() == RewardGroup::Task)
@@ -89,11 +103,13 @@ pub fn train_oracle(
             episodes: EpisodeSummary::of(&rollout.episodes),
             mean_tracking_reward: rollout.tracking_reward / samples,
             mean_step_reward: rollout.batch.rewards.iter().map(|r| f64::from(*r)).sum::<f64>() / samples,
+            mean_terms: rollout.term_sums.map(|t| t / samples),
+            non_finite_resets: env.non_finite_resets(),
             fps: samples / iteration_started.elapsed().as_secs_f64(),
             elapsed_s: started.elapsed().as_secs_f64(),
         };
         let s = &record.stats;
-        csv.row(&[
+        let mut row = vec![
             iteration as f64,
             record.episodes.mean_return,
             record.episodes.mean_length,
@@ -106,8 +122,10 @@ pub fn train_oracle(
             s.mean_kl,
             s.learning_rate,
             record.fps,
-        ])
-        .map_err(|source| TrainError::Io {
+        ];
+        row.extend(record.mean_terms);
+        row.push(record.non_finite_resets as f64);
+        csv.row(&row).map_err(|source| TrainError::Io {
             path: out.join("oracle_progress.csv"),
             source,
         })?;
@@ -124,6 +142,7 @@ struct Rollout {
     batch: RolloutBatch,
     episodes: Vec<hover_actor::env::EpisodeStats>,
     tracking_reward: f64,
+    term_sums: [f64; NUM_REWARD_TERMS],
 }
 
 /// Steps every environment `steps` times with the learner's stochastic policy.
@@ -141,6 +160,7 @@ fn collect(
     };
     let mut episodes = Vec::new();
     let mut tracking_reward = 0.0;
+    let mut term_sums = [0.0; NUM_REWARD_TERMS];
     for _ in 0..steps {
         let (teacher, critic) = (env.buffers().teacher.clone(), env.buffers().critic.clone());
         let sample = learner.act(&teacher, &critic, n)?;
@@ -152,6 +172,9 @@ fn collect(
         };
         for row in out.reward_terms.chunks(NUM_REWARD_TERMS) {
             tracking_reward += task_terms.iter().map(|&t| f64::from(row[t])).sum::<f64>();
+            for (sum, v) in term_sums.iter_mut().zip(row) {
+                *sum += f64::from(*v);
+            }
         }
         batch.observations.extend_from_slice(&teacher);
         batch.critic_observations.extend_from_slice(&critic);
@@ -171,5 +194,6 @@ fn collect(
         batch,
         episodes,
         tracking_reward,
+        term_sums,
     })
 }

@@ -51,4 +51,5 @@ fn tiny_run_trains_distils_and_checkpoints() {
     let csv = std::fs::read_to_string(out.path().join("oracle_progress.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3);
     assert!(csv.starts_with("iteration,Train/mean_reward,Train/mean_episode_length"));
+    assert!(csv.lines().next().unwrap().contains("Episode_Reward/"));
 }

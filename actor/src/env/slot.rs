@@ -218,7 +218,7 @@ impl Slot {
             start_time,
             steps: 0,
             obs_noise: ObsNoise::new(&shared.student.student, noise)?,
-            stats: EpisodeStats::started(clip, mask.count_on()),
+            stats: EpisodeStats::started(clip, mask.count_on(), &randomization),
             mask,
             randomization,
             next_push_s,
