@@ -227,6 +227,8 @@ impl Slot {
         self.previous_qd.copy_from_slice(&self.state.qd);
         self.previous_targets.copy_from_slice(&self.state.q);
         self.feet.reset();
+        // The new episode has no contact history yet: the critic must not see the last episode's forces.
+        self.body_forces.fill(DVec3::ZERO);
         shared.student.write_proprioception(&self.state, &mut self.proprio)?;
         self.history.fill(&self.proprio, &self.last_action)?;
         Ok(())

@@ -7,7 +7,11 @@ use clap::Parser;
 use hover_train::{distill_student, train_oracle, RunConfig};
 
 #[derive(Parser)]
-#[command(version, about = "Train a HOVER oracle and distil its student in one process")]
+#[command(
+    version,
+    about = "Train a HOVER oracle and distil its student in one process",
+    args_override_self = true
+)]
 struct Cli {
     /// Run configuration (TOML); the defaults when absent.
     #[arg(long)]
@@ -15,7 +19,7 @@ struct Cli {
     /// Dotted overrides, e.g. `--set ppo.learning_rate=3e-4 --set env.num_envs=64`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
-    /// Where the run writes its resolved config, curves and checkpoints.
+    /// Where the run writes its resolved config, curves and checkpoints (the last one given wins).
     #[arg(long, default_value = "runs/latest")]
     out: PathBuf,
     /// Which phases to run.
