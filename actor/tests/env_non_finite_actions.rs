@@ -21,6 +21,7 @@ fn nan_action_resets_only_its_environment() {
         .all(|v| v.is_finite()));
     let (env_index, stats) = &b.finished[0];
     assert_eq!((*env_index, stats.non_finite), (1, true));
+    assert_eq!(stats.reason, hover_actor::env::EndReason::NonFinite);
     assert_eq!(env.non_finite_resets(), 1);
     actions[n + 4] = f32::INFINITY;
     env.step(&actions).unwrap();

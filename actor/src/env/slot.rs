@@ -18,7 +18,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::EnvConfig;
-use super::stats::EpisodeStats;
+use super::stats::{EndReason, EpisodeStats};
 use super::EnvError;
 use crate::sim::{PhysicsParams, RobotSim};
 
@@ -51,7 +51,6 @@ pub(crate) struct SlotOutput {
     pub terminated: bool,
     pub truncated: bool,
     pub finished: Option<EpisodeStats>,
-    pub non_finite: bool,
 }
 
 impl SlotOutput {
@@ -68,7 +67,6 @@ impl SlotOutput {
             terminated: false,
             truncated: false,
             finished: None,
-            non_finite: false,
         }
     }
 }
@@ -238,7 +236,6 @@ impl Slot {
     pub fn step(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
         let started = Instant::now();
         self.output.finished = None;
-        self.output.non_finite = false;
         let result = self.advance(shared, action, penalty_scale);
         let healthy = match result {
             Ok(()) => self.outputs_finite(),
@@ -248,7 +245,6 @@ impl Slot {
         if !healthy {
             // Nothing of a non-finite step reaches a network: the step ends the episode with no reward
             // and no bootstrap, and the environment starts afresh.
-            self.output.non_finite = true;
             self.output.reward = 0.0;
             self.output.reward_terms = [0.0; NUM_REWARD_TERMS];
             self.output.terminated = true;
@@ -256,6 +252,7 @@ impl Slot {
             self.output.final_critic.fill(0.0);
             let mut stats = self.episode.stats.clone();
             stats.non_finite = true;
+            stats.reason = EndReason::NonFinite;
             self.output.finished = Some(stats);
             self.reset(shared)?;
             self.write_observations(shared)?;
