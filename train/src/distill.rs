@@ -9,7 +9,7 @@ use hover_core::robot::RobotModel;
 use hover_learner::{DaggerDims, DaggerLearner, DaggerStats, DistillationBatch, PpoLearner};
 
 use crate::log::{CsvLog, EpisodeSummary};
-use crate::{load_motions, RunConfig, TrainError};
+use crate::{load_motions, save_phase, RunConfig, TrainError};
 
 #[derive(Clone, Debug)]
 pub struct DistillIteration {
@@ -104,9 +104,17 @@ pub fn distill_student(
         })?;
         report(&record);
         if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
-            student.checkpoint()?.write_to_dir(&out.join("student"))?;
+            save_phase(
+                &out.join("student"),
+                &student.checkpoint()?,
+                &student.export_acting_policy()?,
+            )?;
         }
     }
-    student.checkpoint()?.write_to_dir(&out.join("student"))?;
+    save_phase(
+        &out.join("student"),
+        &student.checkpoint()?,
+        &student.export_acting_policy()?,
+    )?;
     Ok(student)
 }

@@ -9,7 +9,9 @@ mod log;
 mod motions;
 mod oracle;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use hover_learner::Checkpoint;
 
 pub use config::{apply_override, MotionSource, RunConfig, Schedule};
 pub use distill::{distill_student, DistillIteration};
@@ -31,4 +33,18 @@ pub enum TrainError {
     Checkpoint(#[from] hover_learner::CheckpointError),
     #[error(transparent)]
     Motion(#[from] hover_core::motion::MotionError),
+}
+
+/// The acting policy's file inside a checkpoint directory: the `hover_core::policy` safetensors that
+/// evaluation, actors and deploy run without libtorch.
+pub const POLICY_FILE: &str = "policy.safetensors";
+
+/// Writes the learner checkpoint and the acting policy next to it into `dir`.
+fn save_phase(dir: &Path, checkpoint: &Checkpoint, policy: &[u8]) -> Result<(), TrainError> {
+    checkpoint.write_to_dir(dir)?;
+    let path = dir.join(POLICY_FILE);
+    let temporary = dir.join(format!("{POLICY_FILE}.tmp"));
+    std::fs::write(&temporary, policy)
+        .and_then(|()| std::fs::rename(&temporary, &path))
+        .map_err(|source| TrainError::Io { path, source })
 }

@@ -9,7 +9,7 @@ use hover_core::robot::RobotModel;
 use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
 use crate::log::{CsvLog, EpisodeSummary};
-use crate::{load_motions, RunConfig, TrainError};
+use crate::{load_motions, save_phase, RunConfig, TrainError};
 
 /// What one oracle iteration reports.
 #[derive(Clone, Debug)]
@@ -131,10 +131,18 @@ pub fn train_oracle(
         })?;
         report(&record);
         if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
-            learner.checkpoint()?.write_to_dir(&out.join("oracle"))?;
+            save_phase(
+                &out.join("oracle"),
+                &learner.checkpoint()?,
+                &learner.export_acting_policy()?,
+            )?;
         }
     }
-    learner.checkpoint()?.write_to_dir(&out.join("oracle"))?;
+    save_phase(
+        &out.join("oracle"),
+        &learner.checkpoint()?,
+        &learner.export_acting_policy()?,
+    )?;
     Ok(learner)
 }
 
