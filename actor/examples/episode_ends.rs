@@ -1,6 +1,6 @@
 //! Why episodes end under a fixed policy: a histogram of end reasons and mean lengths.
 //!
-//! `cargo run --release -p hover-actor --example episode_ends -- [num_envs] [policy_steps] [action_std]`
+//! `cargo run --release -p hover-actor --example episode_ends -- [num_envs] [policy_steps] [action_std] [clip prefixes,comma,separated]`
 //!
 //! With `action_std = 0` the robot holds the default pose offset by nothing: the reference-free baseline
 //! a trained policy must beat.
@@ -18,12 +18,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let num_envs: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(16);
     let steps: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(500);
     let std: f32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(0.0);
+    let prefixes: Vec<String> = args
+        .get(4)
+        .map(|s| s.split(',').map(str::to_string).collect())
+        .unwrap_or_default();
     let model = RobotModel::h1();
     let config = EnvConfig {
         num_envs,
         ..EnvConfig::default()
     };
-    let mut env = VecEnv::new(&model, &config, Arc::new(builtin::library()))?;
+    let mut env = VecEnv::new(&model, &config, Arc::new(builtin::library().with_prefixes(&prefixes)?))?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut reasons: BTreeMap<String, (usize, f64)> = BTreeMap::new();
     for _ in 0..steps {

@@ -7,9 +7,11 @@ use hover_core::robot::RobotModel;
 
 use crate::{MotionSource, TrainError};
 
+/// Loads the run's motions, keeping the clips its `include` prefixes select.
 pub fn load_motions(source: &MotionSource, model: &RobotModel) -> Result<Arc<MotionLibrary>, TrainError> {
-    Ok(Arc::new(match source {
-        MotionSource::Builtin => builtin::library(),
-        MotionSource::File { path } => read_library(path, model)?,
-    }))
+    let (library, include) = match source {
+        MotionSource::Builtin { include } => (builtin::library(), include),
+        MotionSource::File { path, include } => (read_library(path, model)?, include),
+    };
+    Ok(Arc::new(library.with_prefixes(include)?))
 }

@@ -2,7 +2,7 @@
 
 use hover_core::command::MaskConfig;
 use hover_core::randomization::RandomizationConfig;
-use hover_core::reward::{PenaltyCurriculumConfig, RewardConfig};
+use hover_core::reward::RewardConfig;
 use hover_core::termination::TerminationConfig;
 use serde::{Deserialize, Serialize};
 
@@ -45,7 +45,6 @@ pub struct EnvConfig {
     pub track_masked_keypoints_only: bool,
     pub sim: SimConfig,
     pub rewards: RewardConfig,
-    pub penalty_curriculum: PenaltyCurriculumConfig,
     pub termination: TerminationConfig,
     pub masks: MaskConfig,
     pub randomization: RandomizationConfig,
@@ -63,7 +62,6 @@ impl Default for EnvConfig {
             track_masked_keypoints_only: false,
             sim: SimConfig::default(),
             rewards: RewardConfig::default(),
-            penalty_curriculum: PenaltyCurriculumConfig::default(),
             termination: TerminationConfig::default(),
             masks: MaskConfig::default(),
             randomization: RandomizationConfig::default(),

@@ -84,7 +84,7 @@ impl VecEnv {
             .map(|i| Slot::new(&shared, i))
             .collect::<Result<Vec<_>, _>>()?;
         let mut env = VecEnv {
-            curriculum: PenaltyCurriculum::new(&config.penalty_curriculum)?,
+            curriculum: PenaltyCurriculum::new(&config.rewards.penalty_curriculum)?,
             shared,
             slots,
             buffers: StepBuffers::default(),

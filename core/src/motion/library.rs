@@ -32,6 +32,30 @@ impl MotionLibrary {
         Ok(())
     }
 
+    /// The clips whose names start with one of `prefixes` (all clips when `prefixes` is empty); an error
+    /// names a prefix that matches nothing, so a typo does not silently train on fewer motions.
+    pub fn with_prefixes(&self, prefixes: &[String]) -> Result<MotionLibrary, MotionError> {
+        if prefixes.is_empty() {
+            return Ok(self.clone());
+        }
+        if let Some(unmatched) = prefixes
+            .iter()
+            .find(|p| !self.clips.iter().any(|c| c.name.starts_with(p.as_str())))
+        {
+            return Err(MotionError::invalid(
+                unmatched,
+                "no clip of the library starts with this prefix",
+            ));
+        }
+        let clips = self
+            .clips
+            .iter()
+            .filter(|c| prefixes.iter().any(|p| c.name.starts_with(p.as_str())))
+            .cloned()
+            .collect();
+        Ok(MotionLibrary { clips })
+    }
+
     pub fn clips(&self) -> &[MotionClip] {
         &self.clips
     }
@@ -186,6 +210,20 @@ mod tests {
         assert_eq!(counts[0], 0);
         let ratio = counts[2] as f64 / counts[1] as f64;
         assert!((2.6..3.4).contains(&ratio), "{counts:?}");
+    }
+
+    #[test]
+    fn prefixes_select_clips_and_a_prefix_matching_nothing_is_named() {
+        let lib = builtin::library();
+        let standing = lib.with_prefixes(&["wave_".into(), "reach_".into()]).unwrap();
+        assert!(!standing.is_empty());
+        assert!(standing
+            .clips()
+            .iter()
+            .all(|c| c.name.starts_with("wave_") || c.name.starts_with("reach_")));
+        assert_eq!(lib.with_prefixes(&[]).unwrap().len(), lib.len());
+        let error = lib.with_prefixes(&["wav_".into()]).unwrap_err().to_string();
+        assert!(error.contains("wav_"), "{error}");
     }
 
     #[test]
