@@ -101,6 +101,10 @@ pub struct PpoConfig {
     pub max_grad_norm: f64,
     /// Normalise advantages over the batch.
     pub normalize_advantage: bool,
+    /// Train the critic on returns normalised by their running mean and spread (off in rsl_rl and the
+    /// official settings; the quickstart turns it on because its few environments cannot afford the
+    /// thousands of updates a critic needs to grow to HOVER's return scale).
+    pub value_normalization: bool,
     /// Observation normalisers of actor and critic.
     pub obs_normalization: NormalizerConfig,
     /// Adam moments.
@@ -130,6 +134,7 @@ impl Default for PpoConfig {
             use_clipped_value_loss: true,
             max_grad_norm: 0.2,
             normalize_advantage: true,
+            value_normalization: false,
             obs_normalization: NormalizerConfig::default(),
             adam: AdamConfig::default(),
         }

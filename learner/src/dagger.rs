@@ -7,6 +7,7 @@ use crate::adam::Adam;
 use crate::batch::DistillationBatch;
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::DaggerConfig;
+use crate::device::DeviceChoice;
 use crate::error::{CheckpointError, LearnerError};
 use crate::losses::{clip_gradient_norm, distillation_loss};
 use crate::mlp::Mlp;
@@ -220,10 +221,19 @@ impl DaggerLearner {
 
     /// Restores a learner exactly as it was saved.
     pub fn from_checkpoint(checkpoint: &Checkpoint) -> Result<Self, LearnerError> {
+        Self::from_checkpoint_on(checkpoint, None)
+    }
+
+    /// Restores a learner onto `device` instead of the saved one (a checkpoint written on a CUDA machine
+    /// resumed on a CPU one); `None` keeps the saved choice.
+    pub fn from_checkpoint_on(checkpoint: &Checkpoint, device: Option<DeviceChoice>) -> Result<Self, LearnerError> {
         checkpoint.expect_kind(DAGGER_KIND)?;
         let reader = CheckpointReader::new(checkpoint)?;
-        let config: DaggerConfig = serde_json::from_value(checkpoint.manifest.config.clone())
+        let mut config: DaggerConfig = serde_json::from_value(checkpoint.manifest.config.clone())
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        if let Some(device) = device {
+            config.device = device;
+        }
         let dims: DaggerDims = serde_json::from_value(checkpoint.manifest.dims.clone())
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
         let mut learner = Self::new(config, dims)?;

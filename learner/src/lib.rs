@@ -19,6 +19,7 @@ pub mod normalizer;
 pub mod ppo;
 pub mod rng;
 pub mod tensor_util;
+pub mod value_scale;
 
 pub use batch::{DistillationBatch, PpoDims, RolloutBatch};
 pub use checkpoint::{Checkpoint, CheckpointManifest};

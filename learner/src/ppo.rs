@@ -9,6 +9,7 @@ use crate::adam::Adam;
 use crate::batch::{PpoDims, RolloutBatch};
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::{LearningRateSchedule, PpoConfig};
+use crate::device::DeviceChoice;
 use crate::error::{CheckpointError, LearnerError};
 use crate::gae::{generalized_advantages, GaeInput};
 use crate::losses::{
@@ -17,6 +18,7 @@ use crate::losses::{
 use crate::normalizer::RunningNormalizer;
 use crate::rng::LearnerRng;
 use crate::tensor_util::{matrix, scalar, to_f32_vec, vector};
+use crate::value_scale::ValueScale;
 
 /// Checkpoint `kind` of a PPO learner.
 pub const PPO_KIND: &str = "ppo";
@@ -69,6 +71,8 @@ pub struct PpoLearner {
     iteration: u64,
     update_rng: LearnerRng,
     act_rng: LearnerRng,
+    /// Statistics of the value targets; used only with `config.value_normalization`.
+    value_scale: ValueScale,
 }
 
 struct MinibatchTensors {
@@ -129,6 +133,7 @@ impl PpoLearner {
             optimizer,
             iteration: 0,
             update_rng,
+            value_scale: ValueScale::default(),
         })
     }
 
@@ -206,7 +211,11 @@ impl PpoLearner {
             return Err(length_error("critic_observations", critic_observations.len(), expected));
         }
         let input = matrix(critic_observations, rows, self.dims.critic_observations, self.device)?;
-        to_f32_vec(&self.model.value(&input)?)
+        let mut values = to_f32_vec(&self.model.value(&input)?)?;
+        if self.config.value_normalization {
+            self.value_scale.denormalize_in_place(&mut values);
+        }
+        Ok(values)
     }
 
     /// One PPO update on a rollout; afterwards the normalisers absorb the batch's observations.
@@ -259,7 +268,7 @@ impl PpoLearner {
         })
     }
 
-    fn batch_tensors(&self, batch: &RolloutBatch) -> Result<MinibatchTensors, LearnerError> {
+    fn batch_tensors(&mut self, batch: &RolloutBatch) -> Result<MinibatchTensors, LearnerError> {
         let gae = generalized_advantages(&GaeInput {
             steps: batch.steps,
             envs: batch.envs,
@@ -276,6 +285,15 @@ impl PpoLearner {
         if self.config.normalize_advantage {
             normalize_in_place(&mut advantages);
         }
+        let (old_values, returns) = if self.config.value_normalization {
+            self.value_scale.update(&gae.returns);
+            (
+                self.value_scale.normalize(&batch.values),
+                self.value_scale.normalize(&gae.returns),
+            )
+        } else {
+            (batch.values.clone(), gae.returns)
+        };
         let samples = batch.samples();
         let device = self.device;
         let dims = &self.dims;
@@ -286,8 +304,8 @@ impl PpoLearner {
             old_log_probs: vector(&batch.log_probs, device)?,
             old_means: matrix(&batch.action_means, samples, dims.actions, device)?,
             old_stds: matrix(&batch.action_stds, samples, dims.actions, device)?,
-            old_values: vector(&batch.values, device)?,
-            returns: vector(&gae.returns, device)?,
+            old_values: vector(&old_values, device)?,
+            returns: vector(&returns, device)?,
             advantages: vector(&advantages, device)?,
         })
     }
@@ -383,6 +401,8 @@ impl PpoLearner {
         write_normalizer(&mut writer, "actor_normalizer", &self.model.actor_normalizer);
         write_normalizer(&mut writer, "critic_normalizer", &self.model.critic_normalizer);
         writer.f64s("learner.learning_rate", &[self.learning_rate]);
+        let scale = &self.value_scale;
+        writer.f64s("value_scale", &[scale.mean(), scale.var(), scale.count()]);
         writer.counter("learner.iteration", self.iteration);
         writer.rng("rng.update", &self.update_rng);
         writer.rng("rng.act", &self.act_rng);
@@ -393,10 +413,19 @@ impl PpoLearner {
 
     /// Restores a learner exactly as it was saved; its next update equals the one it would have made.
     pub fn from_checkpoint(checkpoint: &Checkpoint) -> Result<Self, LearnerError> {
+        Self::from_checkpoint_on(checkpoint, None)
+    }
+
+    /// Restores a learner onto `device` instead of the saved one (a checkpoint written on a CUDA machine
+    /// resumed on a CPU one); `None` keeps the saved choice.
+    pub fn from_checkpoint_on(checkpoint: &Checkpoint, device: Option<DeviceChoice>) -> Result<Self, LearnerError> {
         checkpoint.expect_kind(PPO_KIND)?;
         let reader = CheckpointReader::new(checkpoint)?;
-        let config: PpoConfig = serde_json::from_value(checkpoint.manifest.config.clone())
+        let mut config: PpoConfig = serde_json::from_value(checkpoint.manifest.config.clone())
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        if let Some(device) = device {
+            config.device = device;
+        }
         let dims: PpoDims = serde_json::from_value(checkpoint.manifest.dims.clone())
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
         let mut learner = Self::new(config, dims)?;
@@ -432,6 +461,8 @@ impl PpoLearner {
             device,
         )?;
         learner.learning_rate = reader.f64s("learner.learning_rate", 1)?[0];
+        let scale = reader.f64s("value_scale", 3)?;
+        learner.value_scale = ValueScale::from_state(scale[0], scale[1], scale[2]);
         learner.iteration = reader.counter("learner.iteration")?;
         learner.update_rng = reader.rng("rng.update")?;
         learner.act_rng = reader.rng("rng.act")?;

@@ -4,15 +4,30 @@
 mod common;
 
 use common::{collect_rollout, small_ppo_config, temporary_dir, SMALL_DIMS};
-use hover_learner::{Checkpoint, DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoLearner};
+use hover_learner::{
+    Checkpoint, DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoConfig, PpoLearner,
+};
 
 #[test]
 fn ppo_update_after_load_equals_update_without_save_and_load() {
-    let mut original = PpoLearner::new(small_ppo_config(11), SMALL_DIMS).unwrap();
+    ppo_round_trip(false, "ppo-round-trip");
+}
+
+#[test]
+fn ppo_with_value_normalization_resumes_its_return_statistics() {
+    ppo_round_trip(true, "ppo-value-norm-round-trip");
+}
+
+fn ppo_round_trip(value_normalization: bool, name: &str) {
+    let config = PpoConfig {
+        value_normalization,
+        ..small_ppo_config(11)
+    };
+    let mut original = PpoLearner::new(config, SMALL_DIMS).unwrap();
     let first = collect_rollout(&mut original, 4, 16, 1);
     original.update(&first).unwrap();
 
-    let dir = temporary_dir("ppo-round-trip");
+    let dir = temporary_dir(name);
     original.checkpoint().unwrap().write_to_dir(&dir).unwrap();
     let mut restored = PpoLearner::from_checkpoint(&Checkpoint::read_from_dir(&dir).unwrap()).unwrap();
     assert_eq!(restored.iteration(), 1);
@@ -85,4 +100,23 @@ fn dagger_update_after_load_equals_update_without_save_and_load() {
         restored.checkpoint().unwrap().tensors
     );
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn checkpoint_saved_for_cuda_resumes_on_the_cpu_when_asked() {
+    let mut learner = PpoLearner::new(small_ppo_config(3), SMALL_DIMS).unwrap();
+    let rollout = collect_rollout(&mut learner, 4, 16, 1);
+    learner.update(&rollout).unwrap();
+    let mut checkpoint = learner.checkpoint().unwrap();
+    checkpoint.manifest.config["device"] = serde_json::json!("cuda");
+    if !tch::Cuda::is_available() {
+        let error = PpoLearner::from_checkpoint(&checkpoint).unwrap_err().to_string();
+        assert!(error.to_lowercase().contains("cuda"), "{error}");
+    }
+    let restored = PpoLearner::from_checkpoint_on(&checkpoint, Some(DeviceChoice::Cpu)).unwrap();
+    assert_eq!(restored.device(), tch::Device::Cpu);
+    assert_eq!(
+        restored.parameters_by_name().unwrap(),
+        learner.parameters_by_name().unwrap()
+    );
 }

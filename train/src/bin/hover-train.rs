@@ -46,7 +46,9 @@ fn main() -> anyhow::Result<()> {
         cli.out.display()
     );
 
+    let mut oracle_curve = Vec::new();
     let oracle = train_oracle(&config, &cli.out, |it| {
+        oracle_curve.push([it.episodes.mean_length, it.mean_tracking_reward, it.episodes.survival]);
         println!(
             "oracle {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | tracking/step {:>6.3} | \
              value loss {:>8.4} | kl {:>6.4} | lr {:.1e} | {:>5.0} steps/s",
@@ -62,10 +64,17 @@ fn main() -> anyhow::Result<()> {
             it.fps
         );
     })?;
+    print_change(
+        "oracle",
+        &["episode length", "tracking/step", "survival"],
+        &oracle_curve,
+    );
     if matches!(cli.phases, Phases::Oracle) {
         return Ok(());
     }
+    let mut student_curve = Vec::new();
     distill_student(&config, &oracle, &cli.out, |it| {
+        student_curve.push([it.episodes.mean_length, it.episodes.survival, it.stats.mean_loss]);
         println!(
             "distill {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | loss {:>8.4} | {:>5.0} steps/s",
             it.iteration,
@@ -77,5 +86,26 @@ fn main() -> anyhow::Result<()> {
             it.fps
         );
     })?;
+    print_change("distill", &["episode length", "survival", "loss"], &student_curve);
     Ok(())
+}
+
+/// How a phase's curves moved: the mean of its first tenth of iterations against its last tenth.
+fn print_change<const N: usize>(phase: &str, names: &[&str; N], curve: &[[f64; N]]) {
+    let window = (curve.len() / 10).max(1);
+    if curve.len() < 2 * window {
+        return;
+    }
+    let mean = |rows: &[[f64; N]], k: usize| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64;
+    let (first, last) = (&curve[..window], &curve[curve.len() - window..]);
+    let changes: Vec<String> = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| format!("{name} {:.3} → {:.3}", mean(first, k), mean(last, k)))
+        .collect();
+    println!(
+        "{phase}: first {window} vs last {window} of {} iterations: {}",
+        curve.len(),
+        changes.join(", ")
+    );
 }
