@@ -176,7 +176,6 @@ impl Slot {
 
     /// Starts a new episode: a clip and start time, a mask, the episode's physics, the reference state.
     fn reset(&mut self, shared: &Shared) -> Result<(), EnvError> {
-        let model = &shared.model;
         let config = &shared.config;
         let (clip, start_time) = if config.random_start {
             let min_remaining = 2.0 * config.sim.control_dt();
@@ -190,6 +189,19 @@ impl Slot {
                 0.0,
             )
         };
+        self.begin_episode(shared, clip, start_time, None)
+    }
+
+    /// Starts an episode at `start_time` of `clip`, with `mask` or else one drawn from the sampler; the
+    /// physics are drawn as configured. Evaluation calls it to play a given clip under a given mode.
+    pub fn begin_episode(
+        &mut self,
+        shared: &Shared,
+        clip: usize,
+        start_time: f64,
+        mask: Option<CommandMask>,
+    ) -> Result<(), EnvError> {
+        let model = &shared.model;
         let randomization = shared.randomizer.sample(&mut self.rng);
         let params = PhysicsParams {
             friction: randomization.friction_scale,
@@ -208,7 +220,7 @@ impl Slot {
         self.sim.set_state(&self.state)?;
         self.state = self.sim.state();
         self.keypoints = KeypointStates::from_state(model, &self.state);
-        let mask = shared.masks.sample(&mut self.rng);
+        let mask = mask.unwrap_or_else(|| shared.masks.sample(&mut self.rng));
         let noise = &randomization.observation_noise;
         let next_push_s = randomization.push_interval_s;
         self.episode = Episode {
@@ -406,8 +418,16 @@ impl Slot {
         Ok(())
     }
 
+    /// Replaces the episode's mask from now on and rewrites the observations with it (a scripted mode
+    /// switch).
+    pub fn switch_mask(&mut self, shared: &Shared, mask: CommandMask) -> Result<(), EnvError> {
+        self.episode.mask = mask;
+        self.episode.stats.mode_switches += 1;
+        self.write_observations(shared)
+    }
+
     /// Writes the observations of the current state (and reference) into the outputs.
-    fn write_observations(&mut self, shared: &Shared) -> Result<(), EnvError> {
+    pub fn write_observations(&mut self, shared: &Shared) -> Result<(), EnvError> {
         let set = shared.config.observations;
         let root = self.state.root;
         let teacher_input = TeacherInput {

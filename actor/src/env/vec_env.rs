@@ -156,6 +156,79 @@ impl VecEnv {
         self.slots.iter().map(|s| s.mask().clone()).collect()
     }
 
+    /// Starts a new episode in environment `env` at `start_time` of clip `clip` under `mask`, in place
+    /// of the sampled start and mask; physics are drawn as configured (evaluation turns randomisation
+    /// off). Its observations in [`Self::buffers`] are rewritten; its next episode, after this one ends,
+    /// is sampled as usual.
+    pub fn begin_episode(
+        &mut self,
+        env: usize,
+        clip: usize,
+        start_time: f64,
+        mask: CommandMask,
+    ) -> Result<(), EnvError> {
+        self.check_env_and_mask(env, &mask)?;
+        let clips = self.shared.library.clips();
+        let duration = clips.get(clip).map(|c| c.duration()).ok_or_else(|| EnvError::Config {
+            field: "clip",
+            message: format!("clip {clip} is out of range: the library has {} clips", clips.len()),
+        })?;
+        if !(start_time.is_finite() && (0.0..=duration).contains(&start_time)) {
+            return Err(EnvError::Config {
+                field: "start_time",
+                message: format!("{start_time} is not within clip {clip}'s 0..={duration} s"),
+            });
+        }
+        let slot = &mut self.slots[env];
+        slot.begin_episode(&self.shared, clip, start_time, Some(mask))?;
+        slot.write_observations(&self.shared)?;
+        slot.output.finished = None;
+        self.copy_observations(env);
+        Ok(())
+    }
+
+    /// Replaces environment `env`'s command mask from now on (a scripted mode switch, counted in the
+    /// episode's `mode_switches`); its observations in [`Self::buffers`] are rewritten with the new mask.
+    pub fn switch_mask(&mut self, env: usize, mask: CommandMask) -> Result<(), EnvError> {
+        self.check_env_and_mask(env, &mask)?;
+        self.slots[env].switch_mask(&self.shared, mask)?;
+        self.copy_observations(env);
+        Ok(())
+    }
+
+    fn check_env_and_mask(&self, env: usize, mask: &CommandMask) -> Result<(), EnvError> {
+        if env >= self.slots.len() {
+            return Err(EnvError::Config {
+                field: "env",
+                message: format!("environment {env} is out of range: there are {}", self.slots.len()),
+            });
+        }
+        if mask.len() != self.shared.command.num_elements() {
+            return Err(EnvError::Config {
+                field: "mask",
+                message: format!(
+                    "{} elements, the command has {}",
+                    mask.len(),
+                    self.shared.command.num_elements()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Copies environment `env`'s observations into its rows of the gathered buffers.
+    fn copy_observations(&mut self, env: usize) {
+        let o = &self.slots[env].output;
+        for (buffer, row) in [
+            (&mut self.buffers.teacher, &o.teacher),
+            (&mut self.buffers.critic, &o.critic),
+            (&mut self.buffers.student, &o.student),
+        ] {
+            let len = row.len();
+            buffer[env * len..(env + 1) * len].copy_from_slice(row);
+        }
+    }
+
     /// One policy step of every environment; `actions` is `[num_envs, num_actions]`.
     pub fn step(&mut self, actions: &[f32]) -> Result<&StepBuffers, EnvError> {
         let na = self.num_actions();
