@@ -318,6 +318,28 @@ mod tests {
     }
 
     #[test]
+    fn tracked_keypoint_selection_averages_over_those_keypoints_only() {
+        // Keypoint 2 is 30 mm off, the others exact: over all four the error is 7.5 mm, over {2} 30 mm.
+        let mut f = frame(0.0, DVec3::ZERO);
+        f.robot_keypoints[2].z += 0.03;
+        let episode = EpisodeRecord {
+            frames: vec![f],
+            survived: true,
+        };
+        let all = tracking_metrics(&[&episode], &all_selection());
+        let tracked = tracking_metrics(
+            &[&episode],
+            &MetricSelection {
+                keypoints: vec![2],
+                ..all_selection()
+            },
+        );
+        assert!((all.g_mpjpe_mm - 7.5).abs() < 1e-9, "{}", all.g_mpjpe_mm);
+        assert!((tracked.g_mpjpe_mm - 30.0).abs() < 1e-9, "{}", tracked.g_mpjpe_mm);
+        assert!((tracked.mpjpe_mm - 30.0).abs() < 1e-9, "{}", tracked.mpjpe_mm);
+    }
+
+    #[test]
     fn spread_over_seeds() {
         let (m, s) = mean_and_spread(&[1.0, 3.0]);
         assert_eq!((m, s), (2.0, 1.0));

@@ -1,0 +1,27 @@
+//! Evaluation as in the paper's Tables III and IV: every clip of a motion library played once from its
+//! start, under each command mode's fixed mask (or, for an oracle, the full reference), with the
+//! policy's deterministic mean action and no domain randomisation unless asked; the paper's metrics
+//! over all and surviving episodes, over all and the mode's tracked keypoints, as mean and spread over
+//! seeds. Scripted mode switches mid-motion are measured in windows around the switch.
+//!
+//! All plays of one seed run at once, one environment each, in one [`VecEnv`](crate::env::VecEnv), so
+//! evaluation is as parallel as training. Results are plain serde data, written as JSON by the CLI and
+//! read back by the report.
+
+mod config;
+mod error;
+mod evaluate;
+mod play;
+mod results;
+mod summary;
+mod switch;
+
+pub use config::{EvalConfig, PolicyInput, SwitchScript};
+pub use error::EvalError;
+pub use evaluate::{evaluate, evaluate_policy_bytes, table_modes};
+pub use results::{EpisodeOutcome, EvalResults, MetricSet, ModeEvaluation, SeedEvaluation, Spread};
+pub use results::{SwitchEvaluation, SwitchSeed};
+pub use summary::{MetricColumn, METRIC_COLUMNS};
+
+#[cfg(test)]
+mod tests;

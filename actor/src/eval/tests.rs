@@ -1,0 +1,192 @@
+//! Evaluation on the built-in motions with seeded random policies, clips cut short to stay fast.
+
+use std::sync::Arc;
+
+use hover_core::command::NamedMode;
+use hover_core::motion::{builtin, MotionLibrary};
+use hover_core::obs::{StudentLayout, TeacherLayout};
+use hover_core::policy::{DenseWeights, MlpPolicy, PolicyWeights};
+use hover_core::robot::RobotModel;
+use rand::{Rng, SeedableRng};
+
+use super::*;
+
+/// A seeded random MLP `[inputs] -> 16 -> [19]` with small weights (so the robot stays near its
+/// default pose), a unit normaliser and a log std.
+fn random_policy(inputs: usize, seed: u64) -> MlpPolicy {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut dense = |inputs: usize, outputs: usize, scale: f32| DenseWeights {
+        inputs,
+        outputs,
+        weight: (0..inputs * outputs).map(|_| rng.random_range(-scale..scale)).collect(),
+        bias: vec![0.0; outputs],
+    };
+    let layers = vec![dense(inputs, 16, 0.01), dense(16, 19, 0.1)];
+    MlpPolicy::from_weights(PolicyWeights {
+        layers,
+        normalizer_mean: vec![0.0; inputs],
+        normalizer_var: vec![1.0; inputs],
+        obs_clip: 5.0,
+        obs_epsilon: 1e-8,
+        log_std: Some(vec![0.0; 19]),
+    })
+    .unwrap()
+}
+
+/// The first two built-in clips.
+fn two_clips() -> Arc<MotionLibrary> {
+    let mut library = MotionLibrary::new();
+    for clip in builtin::library().clips().iter().take(2) {
+        library.push(clip.clone()).unwrap();
+    }
+    Arc::new(library)
+}
+
+fn short_config(modes: Vec<NamedMode>, seeds: Vec<u64>) -> EvalConfig {
+    EvalConfig {
+        modes,
+        seeds,
+        max_clip_seconds: Some(0.4),
+        switch_window_s: 0.1,
+        ..EvalConfig::default()
+    }
+}
+
+fn student_width(model: &RobotModel) -> usize {
+    StudentLayout::new(model).student.len()
+}
+
+#[test]
+fn a_student_gets_one_row_per_mode_with_every_clip_played_once_per_seed() {
+    let model = RobotModel::h1();
+    let policy = random_policy(student_width(&model), 1);
+    let config = short_config(vec![NamedMode::ExBody, NamedMode::LeftHand], vec![3, 4]);
+    let results = evaluate("random", &policy, &model, two_clips(), &config).unwrap();
+    assert_eq!(results.policy_input, PolicyInput::Student);
+    let names: Vec<&str> = results.modes.iter().map(|m| m.mode.as_str()).collect();
+    assert_eq!(names, ["exbody", "left_hand"]);
+    for mode in &results.modes {
+        assert_eq!(mode.seeds.len(), 2);
+        for seed in &mode.seeds {
+            assert_eq!(seed.episodes.len(), 2);
+            // 0.4 s at 50 Hz: at most 20 recorded frames, one per policy step from the clip's start.
+            assert!(
+                seed.episodes.iter().all(|e| e.frames >= 1 && e.frames <= 20),
+                "{:?}",
+                seed.episodes
+            );
+            assert_eq!(seed.metrics.all.episodes, 2);
+            let frames: usize = seed.episodes.iter().map(|e| e.frames).sum();
+            assert_eq!(seed.metrics.all.frames, frames);
+        }
+        assert!(mode.summary.mean.all.g_mpjpe_mm.is_finite() && mode.summary.mean.all.g_mpjpe_mm > 0.0);
+    }
+    // ExBody commands no keypoint, so it has no tracked-keypoint view; the left hand has one keypoint.
+    assert!(results.modes[0].summary.mean.tracked_all.is_none());
+    assert_eq!(results.modes[1].tracked_keypoints, ["left_hand_keypoint"]);
+    assert!(results.modes[1].summary.mean.tracked_all.is_some());
+    // Without randomisation the seeds see the same physics, so their metrics agree exactly.
+    let exbody = &results.modes[0];
+    assert_eq!(exbody.seeds[0].metrics, exbody.seeds[1].metrics);
+    assert_eq!(exbody.summary.spread.all.g_mpjpe_mm, 0.0);
+}
+
+#[test]
+fn evaluation_is_deterministic_and_round_trips_through_json() {
+    let model = RobotModel::h1();
+    let policy = random_policy(student_width(&model), 2);
+    let config = short_config(vec![NamedMode::H2o], vec![0]);
+    let a = evaluate("a", &policy, &model, two_clips(), &config).unwrap();
+    let b = evaluate("a", &policy, &model, two_clips(), &config).unwrap();
+    assert_eq!(a, b);
+    // Exact floats need serde_json's `float_roundtrip` (enabled for this crate's tests and the CLI).
+    let json = serde_json::to_string(&a).unwrap();
+    let back: EvalResults = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, a);
+}
+
+#[test]
+fn a_teacher_policy_is_evaluated_once_as_the_oracle_on_all_keypoints() {
+    let model = RobotModel::h1();
+    let teacher = TeacherLayout::new(&model).unwrap().teacher.len();
+    let policy = random_policy(teacher, 3);
+    let config = short_config(vec![NamedMode::ExBody, NamedMode::H2o], vec![0]);
+    let bytes = {
+        // Through the published format, as the runtime hands it over.
+        let weights = PolicyWeights {
+            layers: vec![DenseWeights {
+                inputs: teacher,
+                outputs: 19,
+                weight: vec![0.0; teacher * 19],
+                bias: vec![0.0; 19],
+            }],
+            normalizer_mean: vec![0.0; teacher],
+            normalizer_var: vec![1.0; teacher],
+            obs_clip: 5.0,
+            obs_epsilon: 1e-8,
+            log_std: None,
+        };
+        weights.to_safetensors().unwrap()
+    };
+    let from_bytes = evaluate_policy_bytes("oracle", &bytes, &model, two_clips(), &config).unwrap();
+    assert_eq!(from_bytes.policy_input, PolicyInput::Teacher);
+    let results = evaluate("oracle", &policy, &model, two_clips(), &config).unwrap();
+    assert_eq!(results.modes.len(), 1);
+    assert_eq!(results.modes[0].mode, "oracle");
+    assert_eq!(results.modes[0].tracked_keypoints.len(), model.num_keypoints());
+    assert!(results.switches.is_empty(), "switches are for students");
+    // Tracked keypoints are all keypoints, so the tracked view equals the full one.
+    let m = &results.modes[0].summary.mean;
+    assert_eq!(m.tracked_all.as_ref().unwrap().g_mpjpe_mm, m.all.g_mpjpe_mm);
+}
+
+#[test]
+fn switches_are_measured_before_and_after_the_switch() {
+    let model = RobotModel::h1();
+    let policy = random_policy(student_width(&model), 4);
+    let mut config = short_config(vec![NamedMode::Head], vec![0]);
+    config.switches = vec![SwitchScript {
+        from: NamedMode::ExBody,
+        to: NamedMode::H2o,
+        at_fraction: 0.5,
+    }];
+    let results = evaluate("random", &policy, &model, two_clips(), &config).unwrap();
+    assert_eq!(results.switches.len(), 1);
+    let s = &results.switches[0];
+    assert_eq!((s.from.as_str(), s.to.as_str()), ("exbody", "h2o"));
+    let seed = &s.seeds[0];
+    // Two clips before the switch; a 0.1 s window is 5 frames at 50 Hz.
+    assert_eq!(seed.before.episodes, 2);
+    assert!(seed.before.frames <= 10);
+    assert!(seed.after.episodes as f64 == seed.before.survival * 2.0);
+    assert!(seed.after.frames <= 10);
+}
+
+#[test]
+fn mismatched_policies_and_configs_are_rejected_with_the_reason() {
+    let model = RobotModel::h1();
+    let wrong = random_policy(100, 5);
+    let e = evaluate("x", &wrong, &model, two_clips(), &EvalConfig::default()).unwrap_err();
+    assert!(e.to_string().contains("takes 100 inputs"), "{e}");
+    let policy = random_policy(student_width(&model), 5);
+    let e = evaluate("x", &policy, &model, two_clips(), &short_config(vec![], vec![0])).unwrap_err();
+    assert!(e.to_string().contains("modes"), "{e}");
+    let e = evaluate(
+        "x",
+        &policy,
+        &model,
+        two_clips(),
+        &short_config(vec![NamedMode::Head], vec![]),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("seeds"), "{e}");
+    let e = evaluate(
+        "x",
+        &policy,
+        &model,
+        Arc::new(MotionLibrary::new()),
+        &EvalConfig::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("empty"), "{e}");
+}
