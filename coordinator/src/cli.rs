@@ -20,6 +20,10 @@ pub enum Command {
     /// Motion data: retarget mocap, inspect and build motion libraries.
     #[command(subcommand)]
     Data(DataCommand),
+    /// Evaluate a checkpoint per command mode as the paper's Tables III and IV (writes eval.json, eval.md).
+    Eval(crate::eval_cli::EvalArgs),
+    /// Compare evaluations: tables in the layout of Tables III and IV (Markdown, CSV) and radar charts.
+    Report(crate::eval_cli::ReportArgs),
 }
 
 #[derive(Debug, Subcommand)]

@@ -1,3 +1,5 @@
-//! Run and phase scheduling, registry, checkpoint store.
+//! Run and phase scheduling, registry, checkpoint store, evaluation and reports.
 
 pub mod checkpoints;
+pub mod evaluation;
+pub mod report;

@@ -1,6 +1,7 @@
 //! The `hover` command line.
 
 mod cli;
+mod eval_cli;
 
 use std::path::Path;
 
@@ -15,6 +16,8 @@ use cli::{Cli, Command, DataCommand, RetargetArgs};
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Data(data) => run_data(data),
+        Command::Eval(args) => eval_cli::run_eval(&args),
+        Command::Report(args) => eval_cli::run_report(&args),
     }
 }
 

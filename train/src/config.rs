@@ -7,6 +7,7 @@ use hover_actor::env::EnvConfig;
 use hover_learner::{DaggerConfig, PpoConfig};
 use serde::{Deserialize, Serialize};
 
+use crate::baseline::OracleConfig;
 use crate::TrainError;
 
 /// Where the reference motions come from.
@@ -53,6 +54,8 @@ pub struct RunConfig {
     pub motions: MotionSource,
     pub schedule: Schedule,
     pub env: EnvConfig,
+    /// The PPO phase's policy observation (the oracle's, or a baseline's).
+    pub oracle: OracleConfig,
     pub ppo: PpoConfig,
     pub dagger: DaggerConfig,
 }
@@ -64,6 +67,7 @@ impl Default for RunConfig {
             motions: MotionSource::Builtin,
             schedule: Schedule::default(),
             env: EnvConfig::default(),
+            oracle: OracleConfig::default(),
             ppo: PpoConfig::default(),
             dagger: DaggerConfig::default(),
         }

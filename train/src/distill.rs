@@ -8,6 +8,7 @@ use hover_actor::env::{ObservationSet, VecEnv};
 use hover_core::robot::RobotModel;
 use hover_learner::{DaggerDims, DaggerLearner, DaggerStats, DistillationBatch, PpoLearner};
 
+use crate::baseline::PolicyObservation;
 use crate::log::{CsvLog, EpisodeSummary};
 use crate::{load_motions, save_phase, RunConfig, TrainError};
 
@@ -38,6 +39,14 @@ pub fn distill_student(
     out: &Path,
     mut report: impl FnMut(&DistillIteration),
 ) -> Result<DaggerLearner, TrainError> {
+    if config.oracle.observation != PolicyObservation::Teacher {
+        return Err(TrainError::Config {
+            file: "run config".into(),
+            message: "oracle.observation = \"student\" trains an RL baseline, which has no distillation phase \
+                      (run it with --phases oracle)"
+                .into(),
+        });
+    }
     let model = RobotModel::h1();
     let motions = load_motions(&config.motions, &model)?;
     let mut env_config = config.env.clone();

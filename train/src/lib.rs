@@ -3,6 +3,7 @@
 //! loops split across processes; this is the reference they are measured against, and the quickest way
 //! to train on one machine.
 
+mod baseline;
 mod config;
 mod distill;
 mod log;
@@ -13,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use hover_learner::Checkpoint;
 
+pub use baseline::{OracleConfig, PolicyObservation};
 pub use config::{apply_override, MotionSource, RunConfig, Schedule};
 pub use distill::{distill_student, DistillIteration};
 pub use log::{CsvLog, EpisodeSummary};

@@ -1,13 +1,15 @@
-//! The oracle phase: PPO on the teacher observation, rolled out in the vectorised environment.
+//! The oracle phase: PPO on the teacher observation, rolled out in the vectorised environment; with
+//! `oracle.observation = "student"` the same loop trains the RL baselines (see [`crate::baseline`]).
 
 use std::path::Path;
 use std::time::Instant;
 
-use hover_actor::env::{ObservationSet, VecEnv};
+use hover_actor::env::VecEnv;
 use hover_core::reward::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
 use hover_core::robot::RobotModel;
 use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
+use crate::baseline::PolicyObservation;
 use crate::log::{CsvLog, EpisodeSummary};
 use crate::{load_motions, save_phase, RunConfig, TrainError};
 
@@ -54,14 +56,11 @@ pub fn train_oracle(
     let model = RobotModel::h1();
     let motions = load_motions(&config.motions, &model)?;
     let mut env_config = config.env.clone();
-    env_config.observations = ObservationSet {
-        teacher: true,
-        critic: true,
-        student: false,
-    };
+    let observation = config.oracle.observation;
+    observation.configure(&mut env_config);
     let mut env = VecEnv::new(&model, &env_config, motions)?;
     let dims = PpoDims {
-        observations: env.teacher_layout().teacher.len(),
+        observations: observation.width(&env),
         critic_observations: env.teacher_layout().critic.len(),
         actions: env.num_actions(),
     };
@@ -94,7 +93,7 @@ pub fn train_oracle(
             break;
         }
         let iteration_started = Instant::now();
-        let rollout = collect(&mut env, &mut learner, schedule.steps_per_env, &task_terms)?;
+        let rollout = collect(&mut env, &mut learner, observation, schedule.steps_per_env, &task_terms)?;
         let stats = learner.update(&rollout.batch)?;
         let samples = rollout.batch.samples() as f64;
         let record = OracleIteration {
@@ -153,10 +152,11 @@ struct Rollout {
     term_sums: [f64; NUM_REWARD_TERMS],
 }
 
-/// Steps every environment `steps` times with the learner's stochastic policy.
+/// Steps every environment `steps` times with the learner's stochastic policy on `observation`.
 fn collect(
     env: &mut VecEnv,
     learner: &mut PpoLearner,
+    observation: PolicyObservation,
     steps: usize,
     task_terms: &[usize],
 ) -> Result<Rollout, TrainError> {
@@ -170,8 +170,8 @@ fn collect(
     let mut tracking_reward = 0.0;
     let mut term_sums = [0.0; NUM_REWARD_TERMS];
     for _ in 0..steps {
-        let (teacher, critic) = (env.buffers().teacher.clone(), env.buffers().critic.clone());
-        let sample = learner.act(&teacher, &critic, n)?;
+        let (observations, critic) = (observation.of(env.buffers()).to_vec(), env.buffers().critic.clone());
+        let sample = learner.act(&observations, &critic, n)?;
         let out = env.step(&sample.actions)?;
         let final_values = if out.truncated.iter().any(|&t| t) {
             learner.values(&out.final_critic, n)?
@@ -184,7 +184,7 @@ fn collect(
                 *sum += f64::from(*v);
             }
         }
-        batch.observations.extend_from_slice(&teacher);
+        batch.observations.extend_from_slice(&observations);
         batch.critic_observations.extend_from_slice(&critic);
         batch.actions.extend_from_slice(&sample.actions);
         batch.log_probs.extend_from_slice(&sample.log_probs);

@@ -1,0 +1,83 @@
+//! The environment and motions of the run a checkpoint came from, read from its resolved
+//! `config.toml` (written by `hover-train`). Only the `env` and `motions` tables are read, so this
+//! crate needs neither the learner nor its configuration types.
+
+use std::path::{Path, PathBuf};
+
+use hover_actor::env::EnvConfig;
+use serde::Deserialize;
+
+use super::EvalFileError;
+
+/// Where the evaluation motions come from.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(tag = "source", rename_all = "snake_case")]
+pub enum MotionsSpec {
+    Builtin,
+    File { path: PathBuf },
+}
+
+impl MotionsSpec {
+    /// `builtin` or a library file path.
+    pub fn parse(text: &str) -> MotionsSpec {
+        if text == "builtin" {
+            MotionsSpec::Builtin
+        } else {
+            MotionsSpec::File { path: text.into() }
+        }
+    }
+}
+
+/// The parts of a run configuration evaluation needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunEnvironment {
+    pub env: EnvConfig,
+    pub motions: MotionsSpec,
+}
+
+impl RunEnvironment {
+    /// The defaults: the built-in motions and the default environment.
+    pub fn defaults() -> RunEnvironment {
+        RunEnvironment {
+            env: EnvConfig::default(),
+            motions: MotionsSpec::Builtin,
+        }
+    }
+
+    /// Reads the `env` and `motions` tables of a run configuration file.
+    pub fn read(path: &Path) -> Result<RunEnvironment, EvalFileError> {
+        let format = |message: String| EvalFileError::Format {
+            path: path.to_path_buf(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| EvalFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut table: toml::Table = toml::from_str(&text).map_err(|e| format(e.to_string()))?;
+        let env = match table.remove("env") {
+            Some(value) => value
+                .try_into()
+                .map_err(|e: toml::de::Error| format(format!("env: {e}")))?,
+            None => EnvConfig::default(),
+        };
+        let motions = match table.remove("motions") {
+            Some(value) => value
+                .try_into()
+                .map_err(|e: toml::de::Error| format(format!("motions: {e}")))?,
+            None => MotionsSpec::Builtin,
+        };
+        Ok(RunEnvironment { env, motions })
+    }
+}
+
+/// The `config.toml` of the run that `policy` belongs to: next to it, or one or two directories up
+/// (`RUN/student/policy.safetensors` → `RUN/config.toml`).
+pub fn find_run_config(policy: &Path) -> Option<PathBuf> {
+    policy
+        .ancestors()
+        .skip(1)
+        .take(3)
+        .map(|dir| dir.join("config.toml"))
+        .find(|p| p.is_file())
+}
