@@ -7,6 +7,7 @@ use hover_actor::env::EnvConfig;
 use hover_learner::{DaggerConfig, PpoConfig};
 use serde::{Deserialize, Serialize};
 
+use crate::baseline::OracleConfig;
 use crate::TrainError;
 
 /// Where the reference motions come from.
@@ -62,6 +63,8 @@ pub struct RunConfig {
     pub motions: MotionSource,
     pub schedule: Schedule,
     pub env: EnvConfig,
+    /// The PPO phase's policy observation (the oracle's, or a baseline's).
+    pub oracle: OracleConfig,
     pub ppo: PpoConfig,
     pub dagger: DaggerConfig,
 }
@@ -73,6 +76,7 @@ impl Default for RunConfig {
             motions: MotionSource::Builtin { include: Vec::new() },
             schedule: Schedule::default(),
             env: EnvConfig::default(),
+            oracle: OracleConfig::default(),
             ppo: PpoConfig::default(),
             dagger: DaggerConfig::default(),
         }
