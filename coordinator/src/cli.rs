@@ -20,6 +20,113 @@ pub enum Command {
     /// Motion data: retarget mocap, inspect and build motion libraries.
     #[command(subcommand)]
     Data(DataCommand),
+    /// The coordinator of a distributed run.
+    #[command(subcommand)]
+    Coordinator(CoordinatorCommand),
+    /// Run coordinator, learner and actors on this machine (child processes on loopback).
+    Run(RunArgs),
+    /// The run's phase, iteration, participants and latest checkpoint.
+    Status(RemoteArgs),
+    /// Follow the run live: phase, iteration, fps, reward, actors, policy lag.
+    Watch(RemoteArgs),
+    /// Operator control of the phase pipeline.
+    Phase {
+        #[command(subcommand)]
+        action: PhaseAction,
+    },
+    /// The run's checkpoint store.
+    #[command(subcommand)]
+    Checkpoints(CheckpointsCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum CoordinatorCommand {
+    /// Serve the run: phase pipeline, registry, heartbeats, checkpoint store.
+    Serve(ServeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// The run config (TOML); a run directory that already holds one keeps its own.
+    #[arg(long, env = "HOVER_CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Where the run state, the config and the checkpoint store live.
+    #[arg(long, env = "HOVER_RUN_DIR")]
+    pub run_dir: PathBuf,
+    #[arg(long, env = "HOVER_LISTEN", default_value = "0.0.0.0:50051")]
+    pub listen: std::net::SocketAddr,
+    /// The run's shared bearer token.
+    #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
+    pub token: String,
+    #[arg(long, env = "HOVER_HEARTBEAT_MS", default_value_t = 500)]
+    pub heartbeat_ms: u64,
+    /// Checkpoints kept besides phase ends and the latest.
+    #[arg(long, env = "HOVER_KEEP_LAST", default_value_t = 5)]
+    pub keep_last: usize,
+    /// Policy steps of the evaluation phase.
+    #[arg(long, env = "HOVER_EVAL_STEPS", default_value_t = 500)]
+    pub eval_steps: usize,
+    /// Environments of the evaluation phase.
+    #[arg(long, env = "HOVER_EVAL_ENVS", default_value_t = 8)]
+    pub eval_envs: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Run on this machine (the only mode today; across machines start each role with the coordinator's
+    /// address, see deploy/cluster/).
+    #[arg(long, required = true)]
+    pub local: bool,
+    /// The run config (TOML).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Where the run writes everything.
+    #[arg(long, default_value = "runs/local")]
+    pub run_dir: PathBuf,
+    /// Actor processes.
+    #[arg(long, default_value_t = 1)]
+    pub actors: usize,
+    /// Environments per actor (default: the config's `env.num_envs`).
+    #[arg(long)]
+    pub num_envs: Option<usize>,
+    /// Policy steps of the evaluation phase.
+    #[arg(long, default_value_t = 500)]
+    pub eval_steps: usize,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct RemoteArgs {
+    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    #[arg(long, env = "HOVER_COORDINATOR", default_value = "http://127.0.0.1:50051")]
+    pub coordinator: String,
+    #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
+    pub token: String,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum PhaseAction {
+    /// End the current phase now.
+    Next(RemoteArgs),
+    /// Stop stepping and updating until `resume`.
+    Pause(RemoteArgs),
+    Resume(RemoteArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum CheckpointsCommand {
+    /// List the store's checkpoints.
+    List(RemoteArgs),
+    /// Download a checkpoint (the latest by default) and verify every file's sha256.
+    Pull {
+        #[command(flatten)]
+        remote: RemoteArgs,
+        /// Checkpoint id (default: the latest).
+        #[arg(long)]
+        id: Option<String>,
+        /// Directory to write the files into.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]

@@ -1,6 +1,8 @@
 //! The `hover` command line.
 
 mod cli;
+mod local;
+mod remote;
 
 use std::path::Path;
 
@@ -10,12 +12,40 @@ use hover_core::motion::{self, import_file, ImportOptions, MotionLibrary, Skelet
 use hover_core::robot::RobotModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use cli::{Cli, Command, DataCommand, RetargetArgs};
+use cli::{CheckpointsCommand, Cli, Command, CoordinatorCommand, DataCommand, PhaseAction, RetargetArgs, ServeArgs};
+use hover_proto::PhaseControl;
 
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Data(data) => run_data(data),
+        Command::Coordinator(CoordinatorCommand::Serve(args)) => serve(&args),
+        Command::Run(args) => local::run_local(&args),
+        Command::Status(remote) => remote::status(&remote),
+        Command::Watch(remote) => remote::watch(&remote),
+        Command::Phase { action } => match action {
+            PhaseAction::Next(r) => remote::phase(&r, PhaseControl::Next),
+            PhaseAction::Pause(r) => remote::phase(&r, PhaseControl::Pause),
+            PhaseAction::Resume(r) => remote::phase(&r, PhaseControl::Resume),
+        },
+        Command::Checkpoints(CheckpointsCommand::List(r)) => remote::list(&r),
+        Command::Checkpoints(CheckpointsCommand::Pull { remote, id, out }) => remote::pull(&remote, id.as_deref(), &out),
     }
+}
+
+fn serve(args: &ServeArgs) -> Result<()> {
+    let options = hover_coordinator::runtime::ServeOptions {
+        config: args.config.clone(),
+        run_dir: args.run_dir.clone(),
+        listen: args.listen,
+        token: args.token.clone(),
+        heartbeat_interval: std::time::Duration::from_millis(args.heartbeat_ms.max(20)),
+        keep_last: args.keep_last,
+        evaluation_steps: args.eval_steps,
+        evaluation_envs: args.eval_envs,
+        limits: hover_proto::limits::MessageLimits::default(),
+    };
+    remote::runtime()?.block_on(hover_coordinator::runtime::serve(options))?;
+    Ok(())
 }
 
 fn run_data(command: DataCommand) -> Result<()> {

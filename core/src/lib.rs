@@ -10,6 +10,7 @@ pub mod policy;
 pub mod randomization;
 pub mod reward;
 pub mod robot;
+pub mod schedule;
 pub mod state;
 pub mod termination;
 pub mod validation;

@@ -122,6 +122,15 @@ pub fn validate_trajectory_chunk(
     let flag_count = steps as u64 * envs as u64;
     validate_flags("terminated", &chunk.terminated, flag_count)?;
     validate_flags("truncated", &chunk.truncated, flag_count)?;
+    let truncations = chunk.truncated.iter().filter(|flag| **flag == 1).count() as u32;
+    let no_requirements = TrajectoryRequirements::default();
+    validate_observations(
+        "final_observations",
+        &chunk.final_observations,
+        &[truncations],
+        spec,
+        &no_requirements,
+    )?;
     validate_episodes(chunk)
 }
 

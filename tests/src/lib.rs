@@ -1,1 +1,287 @@
-//! Multi-process integration and fault tests live under tests/.
+//! Helpers for the multi-process tests: the role binaries next to the test executable, free loopback
+//! ports, child processes that are killed when dropped, and a client for the coordinator's status.
+//!
+//! The binaries are `target/<profile>/{hover, hover-learner, hover-actor}`; `cargo test --workspace`
+//! builds them, and a test that cannot find one fails saying how to build it.
+
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use hover_proto::auth::AttachBearer;
+use hover_proto::limits::MessageLimits;
+use hover_proto::transport;
+use hover_proto::{RunStatus, StatusReply, StatusRequest};
+
+pub const TOKEN: &str = "test-token";
+
+/// A run config small enough for a test: two environments, a few iterations, tiny networks.
+pub const TINY_CONFIG: &str = r#"
+name = "tiny"
+
+[motions]
+source = "builtin"
+
+[schedule]
+steps_per_env = 4
+oracle_iterations = 3
+oracle_minutes = 10.0
+distill_iterations = 2
+distill_minutes = 10.0
+checkpoint_interval = 1
+
+[env]
+num_envs = 2
+seed = 3
+
+[env.rewards]
+scale_by_dt = true
+
+[ppo]
+seed = 1
+actor_hidden = [32]
+critic_hidden = [32]
+
+[dagger]
+seed = 1
+hidden = [32]
+"#;
+
+/// A run long enough to kill a role in the middle of the oracle phase: checkpoints every 2 iterations.
+pub fn longer_config(oracle_iterations: u64) -> String {
+    TINY_CONFIG
+        .replace("oracle_iterations = 3", &format!("oracle_iterations = {oracle_iterations}"))
+        .replace("checkpoint_interval = 1", "checkpoint_interval = 2")
+}
+
+/// The iteration of the current phase.
+pub fn iteration(reply: &StatusReply) -> u64 {
+    reply.run.as_ref().and_then(|r| r.phase.as_ref()).map_or(0, |p| p.iteration)
+}
+
+/// `target/<profile>/<name>`, next to this test's executable (`target/<profile>/deps/…`).
+pub fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("the test executable's path");
+    let profile_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("the test executable lies in target/<profile>/deps");
+    let path = profile_dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is not built; build the role binaries first: cargo build -p hover-coordinator -p hover-train -p hover-actor --bins",
+        path.display()
+    );
+    path
+}
+
+pub fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free loopback port")
+}
+
+/// A child process with its output in a log file; killed (SIGKILL) when dropped.
+pub struct Process {
+    pub name: String,
+    pub child: Child,
+    pub log: PathBuf,
+}
+
+impl Process {
+    pub fn spawn(name: &str, program: &Path, args: &[String], log_dir: &Path) -> Process {
+        let log = log_dir.join(format!("{name}.log"));
+        let file = std::fs::File::options()
+            .create(true)
+            .append(true)
+            .open(&log)
+            .expect("log file");
+        let child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(file.try_clone().expect("log file"))
+            .stderr(file)
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {}: {e}", program.display()));
+        Process {
+            name: name.to_string(),
+            child,
+            log,
+        }
+    }
+
+    /// SIGKILL, as a crash would.
+    pub fn kill9(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// Waits for the process to exit by itself within `timeout`; its exit status.
+    pub fn wait_exit(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        None
+    }
+
+    pub fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Process {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A run on loopback: run directory, config, ports, and the role processes started so far.
+pub struct LocalRun {
+    pub dir: tempfile::TempDir,
+    pub coordinator_port: u16,
+    pub learner_port: u16,
+    pub processes: Vec<Process>,
+    pub eval_steps: usize,
+}
+
+impl LocalRun {
+    pub fn new(config: &str) -> LocalRun {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        std::fs::write(dir.path().join("run.toml"), config).expect("config");
+        std::fs::create_dir_all(dir.path().join("logs")).expect("logs");
+        LocalRun {
+            dir,
+            coordinator_port: free_port(),
+            learner_port: free_port(),
+            processes: Vec::new(),
+            eval_steps: 20,
+        }
+    }
+
+    pub fn run_dir(&self) -> PathBuf {
+        self.dir.path().join("run")
+    }
+
+    pub fn address(&self) -> String {
+        format!("http://127.0.0.1:{}", self.coordinator_port)
+    }
+
+    fn logs(&self) -> PathBuf {
+        self.dir.path().join("logs")
+    }
+
+    pub fn coordinator(&self) -> Process {
+        let args: Vec<String> = [
+            "coordinator",
+            "serve",
+            "--config",
+            &self.dir.path().join("run.toml").display().to_string(),
+            "--run-dir",
+            &self.run_dir().display().to_string(),
+            "--listen",
+            &format!("127.0.0.1:{}", self.coordinator_port),
+            "--token",
+            TOKEN,
+            "--heartbeat-ms",
+            "200",
+            "--eval-steps",
+            &self.eval_steps.to_string(),
+            "--eval-envs",
+            "2",
+        ]
+        .map(String::from)
+        .to_vec();
+        Process::spawn("coordinator", &binary("hover"), &args, &self.logs())
+    }
+
+    pub fn learner(&self) -> Process {
+        let args: Vec<String> = [
+            "--coordinator",
+            &self.address(),
+            "--token",
+            TOKEN,
+            "--listen",
+            &format!("127.0.0.1:{}", self.learner_port),
+            "--out",
+            &self.dir.path().join("learner").display().to_string(),
+            "--instance-id",
+            "learner",
+        ]
+        .map(String::from)
+        .to_vec();
+        Process::spawn("learner", &binary("hover-learner"), &args, &self.logs())
+    }
+
+    pub fn actor(&self, index: usize) -> Process {
+        let args: Vec<String> = [
+            "--coordinator",
+            &self.address(),
+            "--token",
+            TOKEN,
+            "--instance-id",
+            &format!("test-actor-{index}"),
+        ]
+        .map(String::from)
+        .to_vec();
+        Process::spawn(&format!("actor-{index}"), &binary("hover-actor"), &args, &self.logs())
+    }
+
+    /// Every log, for a failing assertion's message.
+    pub fn logs_text(&self) -> String {
+        let mut text = String::new();
+        if let Ok(entries) = std::fs::read_dir(self.logs()) {
+            for entry in entries.flatten() {
+                text += &format!(
+                    "\n===== {} =====\n{}",
+                    entry.path().display(),
+                    std::fs::read_to_string(entry.path()).unwrap_or_default()
+                );
+            }
+        }
+        text
+    }
+}
+
+/// The coordinator's status, or `None` while it cannot be reached.
+pub fn status(address: &str) -> Option<StatusReply> {
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().ok()?;
+    runtime.block_on(async {
+        let channel = transport::connect(address, None, Duration::from_secs(2)).await.ok()?;
+        let mut client =
+            transport::coordinator_client(channel, AttachBearer::new(TOKEN).ok()?, MessageLimits::default());
+        client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
+    })
+}
+
+/// Polls the status until `done` holds; `None` after `timeout`.
+pub fn wait_for(address: &str, timeout: Duration, mut done: impl FnMut(&StatusReply) -> bool) -> Option<StatusReply> {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Some(reply) = status(address) {
+            if done(&reply) {
+                return Some(reply);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    None
+}
+
+pub fn run_status(reply: &StatusReply) -> RunStatus {
+    reply.run.as_ref().map_or(RunStatus::Unspecified, |r| r.status())
+}
+
+pub fn phase_name(reply: &StatusReply) -> String {
+    reply
+        .run
+        .as_ref()
+        .and_then(|r| r.phase.as_ref())
+        .map_or(String::new(), |p| p.name.clone())
+}

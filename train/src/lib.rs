@@ -8,6 +8,7 @@ mod distill;
 mod log;
 mod motions;
 mod oracle;
+pub mod role;
 
 use std::path::{Path, PathBuf};
 

@@ -28,6 +28,29 @@ impl CsvLog {
         })
     }
 
+    /// Continues the CSV at `path` when it exists with the same columns (a resumed run's curve goes on),
+    /// else creates it.
+    pub fn append(path: &Path, columns: &[&str]) -> Result<CsvLog, TrainError> {
+        let header = columns.join(",");
+        let existing = std::fs::read_to_string(path).ok();
+        match existing.as_deref().and_then(|text| text.lines().next()) {
+            Some(first) if first == header => {
+                let file = std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .map_err(|source| TrainError::Io {
+                        path: path.to_path_buf(),
+                        source,
+                    })?;
+                Ok(CsvLog {
+                    out: BufWriter::new(file),
+                    columns: columns.iter().map(|c| c.to_string()).collect(),
+                })
+            }
+            _ => CsvLog::create(path, columns),
+        }
+    }
+
     /// Writes one row; `values` follow the columns' order.
     pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
         debug_assert_eq!(values.len(), self.columns.len());

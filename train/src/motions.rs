@@ -2,14 +2,11 @@
 
 use std::sync::Arc;
 
-use hover_core::motion::{builtin, read_library, MotionLibrary};
+use hover_core::motion::MotionLibrary;
 use hover_core::robot::RobotModel;
 
 use crate::{MotionSource, TrainError};
 
 pub fn load_motions(source: &MotionSource, model: &RobotModel) -> Result<Arc<MotionLibrary>, TrainError> {
-    Ok(Arc::new(match source {
-        MotionSource::Builtin => builtin::library(),
-        MotionSource::File { path } => read_library(path, model)?,
-    }))
+    Ok(source.load(model)?)
 }

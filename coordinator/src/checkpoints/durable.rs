@@ -7,14 +7,14 @@ use std::path::Path;
 use super::StoreError;
 
 /// Flushes a directory's entries (creations, renames) to disk.
-pub(super) fn sync_dir(dir: &Path) -> Result<(), StoreError> {
+pub(crate) fn sync_dir(dir: &Path) -> Result<(), StoreError> {
     File::open(dir)
         .and_then(|handle| handle.sync_all())
         .map_err(StoreError::io(dir))
 }
 
 /// Writes `contents` to `path` and syncs it.
-pub(super) fn write_synced(path: &Path, contents: &[u8]) -> Result<(), StoreError> {
+pub(crate) fn write_synced(path: &Path, contents: &[u8]) -> Result<(), StoreError> {
     let mut file = File::create(path).map_err(StoreError::io(path))?;
     file.write_all(contents)
         .and_then(|()| file.sync_all())
@@ -23,7 +23,7 @@ pub(super) fn write_synced(path: &Path, contents: &[u8]) -> Result<(), StoreErro
 
 /// Replaces `target` atomically: writes a synced temporary file next to it, renames it over `target`,
 /// then syncs the directory.
-pub(super) fn replace_file(dir: &Path, target: &str, contents: &[u8]) -> Result<(), StoreError> {
+pub(crate) fn replace_file(dir: &Path, target: &str, contents: &[u8]) -> Result<(), StoreError> {
     let temporary = dir.join(format!(".tmp-{target}-{}", std::process::id()));
     write_synced(&temporary, contents)?;
     let destination = dir.join(target);

@@ -14,7 +14,7 @@
 //! and a rename). A crash at any point therefore leaves either the previous or the new checkpoint as
 //! `LATEST`, never a partial one.
 
-mod durable;
+pub(crate) mod durable;
 mod error;
 mod manifest;
 mod names;

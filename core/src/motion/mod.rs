@@ -16,6 +16,7 @@ pub mod mapping;
 pub mod npy;
 pub mod npz;
 pub mod retarget;
+mod source;
 
 pub use clip::{ClipFrames, FitReport, MotionClip};
 pub use error::MotionError;
@@ -25,4 +26,5 @@ pub use import::{import_file, ImportOptions, SourceFormat};
 pub use library::MotionLibrary;
 pub use mapping::SkeletonMapping;
 pub use npz::{read_library, write_library};
+pub use source::MotionSource;
 pub use retarget::{retarget, retarget_detailed, RetargetConfig, Retargeted};

@@ -168,6 +168,14 @@ impl Coordinator for TestCoordinator {
         let frames: Vec<CheckpointChunk> = split(header, payload, self.limits.chunk_payload_bytes()).collect();
         Ok(Response::new(Box::pin(tokio_stream::iter(frames.into_iter().map(Ok)))))
     }
+
+    async fn get_run_config(&self, _: Request<RunConfigRequest>) -> Result<Response<RunConfigReply>, Status> {
+        Err(Status::unimplemented("the test coordinator has no run config"))
+    }
+
+    async fn control_phase(&self, _: Request<ControlPhaseRequest>) -> Result<Response<RunState>, Status> {
+        Err(Status::unimplemented("the test coordinator has no phases"))
+    }
 }
 
 /// A learner that validates every pushed chunk and acknowledges it, refusing malformed ones by name, and

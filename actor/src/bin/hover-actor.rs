@@ -1,0 +1,45 @@
+//! `hover-actor`: a rollout worker of a distributed run. Every setting comes from a flag or an
+//! environment variable; logs go to stdout; fatal errors exit non-zero.
+
+use clap::Parser;
+use hover_actor::role::{run_actor, ActorOptions};
+use hover_proto::limits::MessageLimits;
+
+#[derive(Parser)]
+#[command(version, about = "HOVER rollout actor: steps environments and streams trajectories to the learner")]
+struct Cli {
+    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    #[arg(long, env = "HOVER_COORDINATOR")]
+    coordinator: String,
+    /// The run's shared bearer token.
+    #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
+    token: String,
+    /// A name stable across restarts of this actor (default: host name and process id).
+    #[arg(long, env = "HOVER_INSTANCE_ID")]
+    instance_id: Option<String>,
+    /// Environments of this actor (default: the run config's `env.num_envs`).
+    #[arg(long, env = "HOVER_NUM_ENVS")]
+    num_envs: Option<usize>,
+    /// Largest gRPC message in either direction (bytes).
+    #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
+    max_message_bytes: usize,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let instance_id = cli.instance_id.unwrap_or_else(|| {
+        let host = std::env::var("HOSTNAME").unwrap_or_else(|_| "actor".into());
+        format!("{host}-{}", std::process::id())
+    });
+    let options = ActorOptions {
+        coordinator: cli.coordinator,
+        token: cli.token,
+        instance_id,
+        num_envs: cli.num_envs,
+        limits: MessageLimits::symmetric(cli.max_message_bytes)?,
+        tls: None,
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    runtime.block_on(run_actor(options))?;
+    Ok(())
+}

@@ -1,0 +1,479 @@
+//! The actor's loop: register, follow the run's phase, pull policies, roll out, stream chunks with
+//! credit-based backpressure; reconnect with exponential backoff on any transport failure.
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use hover_core::policy::MlpPolicy;
+use hover_core::robot::RobotModel;
+use hover_proto::auth::AttachBearer;
+use hover_proto::coordinator_client::CoordinatorClient;
+use hover_proto::credit::CreditWindow;
+use hover_proto::learner_client::LearnerClient;
+use hover_proto::limits::MessageLimits;
+use hover_proto::transfer::reassemble;
+use hover_proto::transport::{self, AuthChannel, ClientTls};
+use hover_proto::{
+    GetPolicyRequest, HeartbeatRequest, ParticipantStats, PhaseKind, PolicyChunk, RegisterRequest, Role,
+    RunConfigRequest, RunState, RunStatus, TrajectoryAck, TrajectoryChunk,
+};
+use tokio::sync::{mpsc, watch};
+use tokio_stream::wrappers::ReceiverStream;
+use tokio_stream::StreamExt;
+
+use super::chunk::{encode_rollout, ChunkTag, Rollout, RolloutStep};
+use super::config::{phase_observations, RolloutConfig};
+use super::gaussian::GaussianSampler;
+use super::spec::env_spec;
+use super::ActorError;
+use crate::env::VecEnv;
+
+/// Largest policy the actor accepts (bytes).
+const MAX_POLICY_BYTES: u64 = 256 * 1024 * 1024;
+/// Chunks in flight before the learner's first ack grants credit.
+const INITIAL_CREDIT: u32 = 2;
+
+/// How to reach the run.
+#[derive(Clone, Debug)]
+pub struct ActorOptions {
+    /// e.g. `http://127.0.0.1:50051`.
+    pub coordinator: String,
+    pub token: String,
+    /// Stable across restarts of the same actor (e.g. the pod name).
+    pub instance_id: String,
+    /// Environments of this actor; the run config's `env.num_envs` when `None`.
+    pub num_envs: Option<usize>,
+    pub limits: MessageLimits,
+    pub tls: Option<ClientTls>,
+}
+
+/// What the actor measured, reported in heartbeats.
+#[derive(Clone, Debug, Default)]
+struct Counters {
+    env_steps: u64,
+    chunks_sent: u64,
+    chunks_dropped: u64,
+    policy_version: u64,
+    /// Wall time of the actor loop and time inside `VecEnv::step`, over the current phase.
+    loop_seconds: f64,
+    env_seconds: f64,
+    phase_env_steps: u64,
+    mean_episode_return: f64,
+}
+
+impl Counters {
+    fn stats(&self) -> ParticipantStats {
+        let rate = |s: f64| if s > 0.0 { self.phase_env_steps as f64 / s } else { 0.0 };
+        ParticipantStats {
+            env_steps: self.env_steps,
+            steps_per_second: rate(self.loop_seconds),
+            policy_version: self.policy_version,
+            chunks_sent: self.chunks_sent,
+            chunks_dropped: self.chunks_dropped,
+            gauges: [
+                ("raw_env_steps_per_second".to_string(), rate(self.env_seconds)),
+                ("mean_episode_return".to_string(), self.mean_episode_return),
+            ]
+            .into(),
+        }
+    }
+}
+
+/// Runs the actor until the run completes (Ok) or a fatal error; transient failures are retried with
+/// exponential backoff (0.2 s doubling to 5 s).
+pub async fn run_actor(options: ActorOptions) -> Result<(), ActorError> {
+    let mut delay = Duration::from_millis(200);
+    loop {
+        let started = Instant::now();
+        match session(&options).await {
+            Ok(()) => return Ok(()),
+            Err(error) if error.is_fatal() => return Err(error),
+            Err(error) => {
+                if started.elapsed() > Duration::from_secs(10) {
+                    delay = Duration::from_millis(200);
+                }
+                println!("actor {}: {error}; retrying in {delay:?}", options.instance_id);
+                tokio::time::sleep(delay).await;
+                delay = (delay * 2).min(Duration::from_secs(5));
+            }
+        }
+    }
+}
+
+fn rpc(call: &'static str) -> impl FnOnce(tonic::Status) -> ActorError {
+    move |status| ActorError::Rpc { call, status }
+}
+
+/// One connection to the coordinator: register, heartbeat in the background, run phases.
+async fn session(options: &ActorOptions) -> Result<(), ActorError> {
+    let auth = AttachBearer::new(&options.token).map_err(|e| ActorError::Refused(e.to_string()))?;
+    let channel = transport::connect(&options.coordinator, options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
+    let mut coordinator = transport::coordinator_client(channel, auth.clone(), options.limits);
+    let config_text = coordinator
+        .get_run_config(RunConfigRequest {})
+        .await
+        .map_err(rpc("GetRunConfig"))?
+        .into_inner()
+        .run_config_toml;
+    let mut config = RolloutConfig::from_toml(&config_text)?;
+    if let Some(n) = options.num_envs {
+        config.env.num_envs = n;
+    }
+    let model = RobotModel::h1();
+    let reply = coordinator
+        .register(RegisterRequest {
+            role: Role::Actor as i32,
+            instance_id: options.instance_id.clone(),
+            env_spec: Some(env_spec(&model, &config.env)?),
+            advertise_address: String::new(),
+        })
+        .await
+        .map_err(|status| match status.code() {
+            tonic::Code::FailedPrecondition | tonic::Code::Unauthenticated => ActorError::Refused(status.message().into()),
+            _ => ActorError::Rpc { call: "Register", status },
+        })?
+        .into_inner();
+    let id = reply.assigned_id.clone();
+    println!("actor {id}: registered ({} environments)", config.env.num_envs);
+    let counters = Arc::new(Mutex::new(Counters::default()));
+    let (run_tx, run_rx) = watch::channel((reply.run.clone().unwrap_or_default(), reply.learner_address.clone()));
+    let heartbeat = tokio::spawn(heartbeats(
+        coordinator.clone(),
+        id.clone(),
+        Duration::from_millis(u64::from(reply.heartbeat_interval_ms.max(50))),
+        counters.clone(),
+        run_tx,
+    ));
+    let result = follow_phases(options, &id, &model, &config, &auth, run_rx, &counters).await;
+    heartbeat.abort();
+    result
+}
+
+/// Sends heartbeats; publishes the run state and learner address; ends (closing `run`) when the
+/// coordinator asks to re-register or cannot be reached.
+async fn heartbeats(
+    mut coordinator: CoordinatorClient<AuthChannel>,
+    id: String,
+    interval: Duration,
+    counters: Arc<Mutex<Counters>>,
+    run: watch::Sender<(RunState, String)>,
+) {
+    let mut failures = 0;
+    loop {
+        tokio::time::sleep(interval).await;
+        let stats = counters.lock().map(|c| c.stats()).unwrap_or_default();
+        match coordinator
+            .heartbeat(HeartbeatRequest {
+                assigned_id: id.clone(),
+                stats: Some(stats),
+            })
+            .await
+        {
+            Ok(reply) => {
+                failures = 0;
+                let reply = reply.into_inner();
+                if reply.reregister {
+                    return;
+                }
+                let state = (reply.run.unwrap_or_default(), reply.learner_address);
+                run.send_if_modified(|current| {
+                    let changed = *current != state;
+                    *current = state;
+                    changed
+                });
+            }
+            Err(status) => {
+                failures += 1;
+                println!("actor {id}: heartbeat failed ({failures}): {}", status.message());
+                if failures >= 3 {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+async fn follow_phases(
+    options: &ActorOptions,
+    id: &str,
+    model: &RobotModel,
+    config: &RolloutConfig,
+    auth: &AttachBearer,
+    mut run: watch::Receiver<(RunState, String)>,
+    counters: &Arc<Mutex<Counters>>,
+) -> Result<(), ActorError> {
+    loop {
+        let (state, learner) = run.borrow_and_update().clone();
+        let phase = state.phase.clone().unwrap_or_default();
+        let status = state.status();
+        if status == RunStatus::Completed || status == RunStatus::Failed {
+            println!("actor {id}: run {}: done", status.as_str_name());
+            return Ok(());
+        }
+        let trains = matches!(phase.kind(), PhaseKind::OraclePpo | PhaseKind::DistillDagger);
+        if status != RunStatus::Running || !trains || learner.is_empty() {
+            if run.changed().await.is_err() {
+                return Err(ActorError::Protocol("lost the coordinator".into()));
+            }
+            continue;
+        }
+        let phase_run = PhaseRun {
+            options,
+            id,
+            model,
+            config,
+            auth,
+            counters,
+            epoch: state.epoch,
+            observations: phase.required_observations.clone(),
+        };
+        match phase_run.run(&learner, &mut run).await {
+            Ok(()) => {}
+            // The learner may be restarting: keep following the coordinator, try again shortly.
+            Err(error @ (ActorError::Transport(_) | ActorError::Rpc { .. } | ActorError::Transfer(_))) => {
+                println!("actor {id}: learner at {learner}: {error}; retrying");
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+            Err(error) => return Err(error),
+        }
+        if run.has_changed().is_err() {
+            return Err(ActorError::Protocol("lost the coordinator".into()));
+        }
+    }
+}
+
+struct PhaseRun<'a> {
+    options: &'a ActorOptions,
+    id: &'a str,
+    model: &'a RobotModel,
+    config: &'a RolloutConfig,
+    auth: &'a AttachBearer,
+    counters: &'a Arc<Mutex<Counters>>,
+    epoch: u64,
+    observations: Vec<String>,
+}
+
+struct HeldPolicy {
+    version: u64,
+    network: String,
+    policy: MlpPolicy,
+}
+
+impl PhaseRun<'_> {
+    /// Rolls out until the run's epoch or status changes (Ok) or the learner fails (Err).
+    async fn run(&self, learner: &str, run: &mut watch::Receiver<(RunState, String)>) -> Result<(), ActorError> {
+        let channel = transport::connect(learner, self.options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
+        let mut client = transport::learner_client(channel, self.auth.clone(), self.options.limits);
+        let mut held = pull_policy(&mut client).await?;
+        let mut env_config = self.config.env.clone();
+        env_config.observations = phase_observations(&self.observations)?;
+        env_config.seed = env_config.seed.wrapping_add(seed_of(self.id));
+        let motions = self.config.motions.load(self.model)?;
+        let model = self.model.clone();
+        let mut env = tokio::task::block_in_place(|| VecEnv::new(&model, &env_config, motions))?;
+        let mut sampler = GaussianSampler::new(env_config.seed ^ 0x5eed);
+        println!(
+            "actor {}: epoch {} with {} policy v{}",
+            self.id, self.epoch, held.network, held.version
+        );
+        {
+            let mut c = self.counters.lock().expect("counters lock");
+            c.loop_seconds = 0.0;
+            c.env_seconds = 0.0;
+            c.phase_env_steps = 0;
+        }
+
+        let (chunk_tx, chunk_rx) = mpsc::channel::<TrajectoryChunk>(4);
+        let mut acks = client
+            .push_trajectories(ReceiverStream::new(chunk_rx))
+            .await
+            .map_err(rpc("PushTrajectories"))?
+            .into_inner();
+        let mut window = CreditWindow::new(INITIAL_CREDIT);
+        let steps = self.config.schedule.steps_per_env;
+        loop {
+            if self.should_stop(run) {
+                return Ok(());
+            }
+            while !window.may_send() {
+                let ack = next_ack(&mut acks).await?;
+                self.on_ack(&mut window, &ack)?;
+                if ack.latest_policy_version != held.version {
+                    held = pull_policy(&mut client).await?;
+                }
+                if self.should_stop(run) {
+                    return Ok(());
+                }
+            }
+            let started = Instant::now();
+            let (rollout, env_seconds) =
+                tokio::task::block_in_place(|| roll_out(&mut env, &held, &mut sampler, steps, &self.observations))?;
+            let tag = ChunkTag {
+                actor_id: self.id.to_string(),
+                policy_version: held.version,
+                epoch: self.epoch,
+            };
+            let (per_step, bootstrap) = rollout.floats_per_env();
+            let max_envs = self.options.limits.max_envs_per_chunk(steps, per_step, bootstrap);
+            if max_envs == 0 {
+                return Err(ActorError::Protocol(format!(
+                    "one environment's {steps}-step rollout does not fit the message limit of {} bytes",
+                    self.options.limits.max_encoding()
+                )));
+            }
+            let chunks = encode_rollout(&rollout, &tag, max_envs).map_err(|e| ActorError::Protocol(e.to_string()))?;
+            for mut chunk in chunks {
+                while !window.may_send() {
+                    let ack = next_ack(&mut acks).await?;
+                    self.on_ack(&mut window, &ack)?;
+                }
+                chunk.sequence = window.next_to_send().expect("window has room");
+                if chunk_tx.send(chunk).await.is_err() {
+                    return Err(ActorError::Protocol("the learner closed the trajectory stream".into()));
+                }
+                self.counters.lock().expect("counters lock").chunks_sent += 1;
+            }
+            let returns: Vec<f64> = rollout
+                .steps
+                .iter()
+                .flat_map(|s| s.finished.iter().map(|(_, e)| e.episode_return))
+                .collect();
+            let mut c = self.counters.lock().expect("counters lock");
+            let samples = (steps * env.num_envs()) as u64;
+            c.env_steps += samples;
+            c.phase_env_steps += samples;
+            c.env_seconds += env_seconds;
+            c.loop_seconds += started.elapsed().as_secs_f64();
+            c.policy_version = held.version;
+            if !returns.is_empty() {
+                c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+            }
+        }
+    }
+
+    fn should_stop(&self, run: &mut watch::Receiver<(RunState, String)>) -> bool {
+        let state = &run.borrow().0;
+        state.epoch != self.epoch || state.status() != RunStatus::Running
+    }
+
+    fn on_ack(&self, window: &mut CreditWindow, ack: &TrajectoryAck) -> Result<(), ActorError> {
+        window.on_ack(ack).map_err(|e| ActorError::Protocol(e.to_string()))?;
+        if !ack.accepted {
+            self.counters.lock().expect("counters lock").chunks_dropped += 1;
+            if !ack.stale {
+                println!("actor {}: chunk {} refused: {}", self.id, ack.sequence, ack.reason);
+            }
+        }
+        Ok(())
+    }
+}
+
+async fn next_ack(acks: &mut tonic::Streaming<TrajectoryAck>) -> Result<TrajectoryAck, ActorError> {
+    match acks.next().await {
+        Some(Ok(ack)) => Ok(ack),
+        Some(Err(status)) => Err(ActorError::Rpc {
+            call: "PushTrajectories",
+            status,
+        }),
+        None => Err(ActorError::Protocol("the learner ended the trajectory stream".into())),
+    }
+}
+
+/// A per-actor seed offset, so that actors of one run do not repeat each other's episodes.
+fn seed_of(id: &str) -> u64 {
+    id.bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+async fn pull_policy(client: &mut LearnerClient<AuthChannel>) -> Result<HeldPolicy, ActorError> {
+    let stream = client
+        .get_policy(GetPolicyRequest { min_version: 0 })
+        .await
+        .map_err(rpc("GetPolicy"))?
+        .into_inner();
+    let done = reassemble::<PolicyChunk, _>(stream, MAX_POLICY_BYTES).await?;
+    Ok(HeldPolicy {
+        version: done.header.version,
+        network: done.header.network.clone(),
+        policy: MlpPolicy::from_safetensors(&done.payload)?,
+    })
+}
+
+/// The layout the policy reads: the teacher observation for the oracle, the student's otherwise.
+fn policy_input(network: &str) -> &'static str {
+    if network == "oracle" {
+        "teacher"
+    } else {
+        "student"
+    }
+}
+
+/// Steps every environment `steps` times; returns the rollout and the seconds spent inside the
+/// environment.
+fn roll_out(
+    env: &mut VecEnv,
+    held: &HeldPolicy,
+    sampler: &mut GaussianSampler,
+    steps: usize,
+    names: &[String],
+) -> Result<(Rollout, f64), ActorError> {
+    let n = env.num_envs();
+    let input = policy_input(&held.network);
+    let observations_of = |env: &VecEnv| -> Vec<(String, Vec<f32>)> {
+        names
+            .iter()
+            .map(|name| {
+                let b = env.buffers();
+                let values = match name.as_str() {
+                    "teacher" => &b.teacher,
+                    "critic" => &b.critic,
+                    _ => &b.student,
+                };
+                (name.clone(), values.clone())
+            })
+            .collect()
+    };
+    let widths: Vec<(String, usize)> = observations_of(env)
+        .into_iter()
+        .map(|(name, values)| (name, values.len() / n))
+        .collect();
+    if !widths.iter().any(|(name, _)| name == input) {
+        return Err(ActorError::Protocol(format!(
+            "the {} policy reads {input:?}, which this phase does not provide",
+            held.network
+        )));
+    }
+    let mut rollout = Rollout {
+        envs: n,
+        action_size: env.num_actions(),
+        widths,
+        ..Rollout::default()
+    };
+    let critic = names.iter().any(|name| name == "critic");
+    let mut env_seconds = 0.0;
+    for _ in 0..steps {
+        let observations = observations_of(env);
+        let policy_obs = &observations.iter().find(|(name, _)| name == input).expect("checked above").1;
+        let means = held.policy.forward(policy_obs, n)?;
+        let (actions, distribution) = match held.policy.log_std() {
+            Some(log_std) => {
+                let (actions, log_probs) = sampler.sample(&means, log_std);
+                let stds: Vec<f32> = (0..n).flat_map(|_| log_std.iter().map(|s| s.exp())).collect();
+                (actions, Some((log_probs, means, stds)))
+            }
+            None => (means, None),
+        };
+        let started = Instant::now();
+        let out = env.step(&actions)?;
+        env_seconds += started.elapsed().as_secs_f64();
+        let mut step = RolloutStep::record(observations, actions, out, critic);
+        if let Some((log_probs, means, stds)) = distribution {
+            step.log_probs = Some(log_probs);
+            step.action_means = Some(means);
+            step.action_stds = Some(stds);
+        }
+        rollout.steps.push(step);
+    }
+    rollout.bootstrap = observations_of(env);
+    Ok((rollout, env_seconds))
+}

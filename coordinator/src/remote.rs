@@ -1,0 +1,254 @@
+//! The operator commands that talk to a running coordinator: status, watch, phase control, checkpoints.
+
+use std::path::Path;
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use hover_proto::auth::AttachBearer;
+use hover_proto::coordinator_client::CoordinatorClient;
+use hover_proto::limits::MessageLimits;
+use hover_proto::transfer::{reassemble, unpack_checkpoint_files};
+use hover_proto::transport::{self, AuthChannel};
+use hover_proto::{
+    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role,
+    RunStatus, StatusReply, StatusRequest,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::cli::RemoteArgs;
+
+const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
+
+pub fn runtime() -> Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread().enable_all().build()?)
+}
+
+pub async fn client(args: &RemoteArgs) -> Result<CoordinatorClient<AuthChannel>> {
+    let channel = transport::connect(&args.coordinator, None, Duration::from_secs(5)).await?;
+    Ok(transport::coordinator_client(
+        channel,
+        AttachBearer::new(&args.token)?,
+        MessageLimits::default(),
+    ))
+}
+
+fn rpc_error(call: &str, status: tonic::Status) -> anyhow::Error {
+    anyhow::anyhow!("{call}: {} ({:?})", status.message(), status.code())
+}
+
+/// One line per fact of the run.
+pub fn describe(reply: &StatusReply) -> String {
+    let run = reply.run.clone().unwrap_or_default();
+    let phase = run.phase.clone().unwrap_or_default();
+    let learner = reply
+        .participants
+        .iter()
+        .find(|p| p.role() == Role::Learner && p.alive)
+        .and_then(|p| p.stats.clone())
+        .unwrap_or_default();
+    let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
+    let actors: Vec<_> = reply.participants.iter().filter(|p| p.role() == Role::Actor).collect();
+    let alive = actors.iter().filter(|p| p.alive).count();
+    let mut text = format!(
+        "run {} {}\nphase {} ({}) iteration {}/{} epoch {}{}\nlearner: fps {:.0} | mean reward {:.3} | policy lag {:.2} | stale chunks {}\nactors: {alive} alive of {}\n",
+        run.run_id,
+        run.status().as_str_name(),
+        phase.name,
+        phase.index,
+        phase.iteration,
+        phase.target_iterations,
+        run.epoch,
+        if phase.end_requested { " (ending)" } else { "" },
+        gauge("fps"),
+        gauge("mean_reward"),
+        gauge("policy_lag"),
+        gauge("stale_chunks"),
+        actors.len(),
+    );
+    for actor in actors {
+        let stats = actor.stats.clone().unwrap_or_default();
+        text += &format!(
+            "  {} ({}) {} | {:.0} steps/s | {} steps | policy v{} | chunks sent {} dropped {}\n",
+            actor.assigned_id,
+            actor.instance_id,
+            if actor.alive { "alive" } else { "silent" },
+            stats.steps_per_second,
+            stats.env_steps,
+            stats.policy_version,
+            stats.chunks_sent,
+            stats.chunks_dropped
+        );
+    }
+    text + &format!("latest checkpoint: {}\n", reply.latest_checkpoint_id)
+}
+
+pub fn status(args: &RemoteArgs) -> Result<()> {
+    runtime()?.block_on(async {
+        let reply = client(args)
+            .await?
+            .status(StatusRequest {})
+            .await
+            .map_err(|s| rpc_error("Status", s))?;
+        print!("{}", describe(reply.get_ref()));
+        Ok(())
+    })
+}
+
+/// Progress bars for a run, one per phase, fed from status replies.
+pub struct RunProgress {
+    bar: Option<ProgressBar>,
+    epoch: u64,
+}
+
+impl RunProgress {
+    pub fn new() -> RunProgress {
+        RunProgress { bar: None, epoch: 0 }
+    }
+
+    /// Shows `reply`; returns true once the run has ended.
+    pub fn show(&mut self, reply: &StatusReply) -> bool {
+        let run = reply.run.clone().unwrap_or_default();
+        let phase = run.phase.clone().unwrap_or_default();
+        if self.bar.is_none() || run.epoch != self.epoch {
+            if let Some(bar) = self.bar.take() {
+                bar.finish();
+            }
+            let bar = ProgressBar::new(phase.target_iterations.max(1)).with_style(
+                ProgressStyle::with_template("{prefix:>10} {bar:30} {pos}/{len} {elapsed_precise} {msg}")
+                    .expect("a valid progress template"),
+            );
+            bar.set_prefix(phase.name.clone());
+            self.bar = Some(bar);
+            self.epoch = run.epoch;
+        }
+        let learner = reply
+            .participants
+            .iter()
+            .find(|p| p.role() == Role::Learner && p.alive)
+            .and_then(|p| p.stats.clone())
+            .unwrap_or_default();
+        let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
+        let alive = reply.participants.iter().filter(|p| p.role() == Role::Actor && p.alive).count();
+        let bar = self.bar.as_ref().expect("set above");
+        bar.set_position(phase.iteration);
+        bar.set_message(format!(
+            "{} | fps {:.0} | reward {:.3} | actors {alive} | lag {:.2}",
+            run.status().as_str_name().trim_start_matches("RUN_STATUS_").to_lowercase(),
+            gauge("fps"),
+            gauge("mean_reward"),
+            gauge("policy_lag"),
+        ));
+        let ended = matches!(run.status(), RunStatus::Completed | RunStatus::Failed);
+        if ended {
+            bar.finish();
+        }
+        ended
+    }
+}
+
+pub fn watch(args: &RemoteArgs) -> Result<()> {
+    runtime()?.block_on(async {
+        let mut client = client(args).await?;
+        let mut progress = RunProgress::new();
+        loop {
+            let reply = client
+                .status(StatusRequest {})
+                .await
+                .map_err(|s| rpc_error("Status", s))?
+                .into_inner();
+            if progress.show(&reply) {
+                print!("{}", describe(&reply));
+                return Ok(());
+            }
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+    })
+}
+
+pub fn phase(args: &RemoteArgs, action: PhaseControl) -> Result<()> {
+    runtime()?.block_on(async {
+        let state = client(args)
+            .await?
+            .control_phase(ControlPhaseRequest { action: action as i32 })
+            .await
+            .map_err(|s| rpc_error("ControlPhase", s))?
+            .into_inner();
+        let phase = state.phase.clone().unwrap_or_default();
+        println!(
+            "run {} {} | phase {} iteration {}/{}{}",
+            state.run_id,
+            state.status().as_str_name(),
+            phase.name,
+            phase.iteration,
+            phase.target_iterations,
+            if phase.end_requested { " (ending)" } else { "" }
+        );
+        Ok(())
+    })
+}
+
+pub fn list(args: &RemoteArgs) -> Result<()> {
+    runtime()?.block_on(async {
+        let reply = client(args)
+            .await?
+            .list_checkpoints(ListCheckpointsRequest::default())
+            .await
+            .map_err(|s| rpc_error("ListCheckpoints", s))?
+            .into_inner();
+        println!("{:<40} {:<12} {:>9} {:>12} {:>9}  sha256", "id", "phase", "iteration", "bytes", "phase end");
+        for c in &reply.checkpoints {
+            let latest = if c.id == reply.latest_id { " (latest)" } else { "" };
+            println!(
+                "{:<40} {:<12} {:>9} {:>12} {:>9}  {}{latest}",
+                c.id, c.phase, c.iteration, c.size, c.phase_end, &c.sha256
+            );
+        }
+        Ok(())
+    })
+}
+
+/// Downloads a checkpoint into `out/<id>/`, refusing it unless every file and the whole match the
+/// manifest's sha256.
+pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
+    runtime()?.block_on(async {
+        let stream = client(args)
+            .await?
+            .pull_checkpoint(PullCheckpointRequest {
+                id: id.unwrap_or_default().to_string(),
+            })
+            .await
+            .map_err(|s| rpc_error("PullCheckpoint", s))?
+            .into_inner();
+        let done = reassemble::<CheckpointChunk, _>(stream, MAX_CHECKPOINT_BYTES)
+            .await
+            .context("checkpoint refused")?;
+        let meta = done.header.meta.clone().unwrap_or_default();
+        let files = unpack_checkpoint_files(&done.header, &done.payload)
+            .with_context(|| format!("checkpoint {} refused", meta.id))?;
+        if !meta.sha256.eq_ignore_ascii_case(&done.sha256) {
+            bail!(
+                "checkpoint {} refused: its files hash to {}, the manifest says {}",
+                meta.id,
+                done.sha256,
+                meta.sha256
+            );
+        }
+        let dir = out.join(&meta.id);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (name, data) in &files {
+            let path = dir.join(name);
+            std::fs::write(&path, data).with_context(|| format!("writing {}", path.display()))?;
+        }
+        println!(
+            "pulled checkpoint {} ({} iteration {}, {} files, {} bytes, sha256 {} verified) into {}",
+            meta.id,
+            meta.phase,
+            meta.iteration,
+            files.len(),
+            meta.size,
+            meta.sha256,
+            dir.display()
+        );
+        Ok(())
+    })
+}

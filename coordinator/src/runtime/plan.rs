@@ -1,0 +1,109 @@
+//! The phase pipeline of a run config: oracle PPO, then DAgger distillation, then evaluation. The
+//! coordinator reads only the run's name and schedule; the roles read the rest of the same TOML.
+
+use hover_core::schedule::Schedule;
+use hover_proto::PhaseKind;
+use serde::Deserialize;
+
+use super::RuntimeError;
+
+/// One phase of the pipeline.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhasePlan {
+    /// Also the checkpoint store's phase name.
+    pub name: String,
+    pub kind: PhaseKind,
+    /// The phase ends when the learner reaches this many iterations …
+    pub target_iterations: u64,
+    /// … or after this many minutes of running (0 = no time limit).
+    pub minutes: f64,
+    /// Observation layouts the actors send.
+    pub observations: Vec<String>,
+}
+
+/// The run as the coordinator sees it.
+#[derive(Clone, Debug)]
+pub struct RunPlan {
+    pub name: String,
+    pub phases: Vec<PhasePlan>,
+    /// The run config (TOML) every participant receives.
+    pub config_toml: String,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(default)]
+struct PipelineView {
+    name: Option<String>,
+    schedule: Schedule,
+}
+
+impl RunPlan {
+    /// The pipeline of run config `text` (from `file`).
+    pub fn from_toml(text: &str, file: &str) -> Result<RunPlan, RuntimeError> {
+        let view: PipelineView = toml::from_str(text).map_err(|e| RuntimeError::Config {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let s = &view.schedule;
+        for (field, minutes) in [("oracle_minutes", s.oracle_minutes), ("distill_minutes", s.distill_minutes)] {
+            if !(minutes.is_finite() && minutes >= 0.0) {
+                return Err(RuntimeError::Config {
+                    file: file.to_string(),
+                    message: format!("schedule.{field} = {minutes} must be finite and non-negative"),
+                });
+            }
+        }
+        let names = |list: &[&str]| list.iter().map(|s| s.to_string()).collect();
+        Ok(RunPlan {
+            name: view.name.unwrap_or_else(|| "hover".into()),
+            phases: vec![
+                PhasePlan {
+                    name: "oracle".into(),
+                    kind: PhaseKind::OraclePpo,
+                    target_iterations: s.oracle_iterations,
+                    minutes: s.oracle_minutes,
+                    observations: names(&["teacher", "critic"]),
+                },
+                PhasePlan {
+                    name: "distill".into(),
+                    kind: PhaseKind::DistillDagger,
+                    target_iterations: s.distill_iterations,
+                    minutes: s.distill_minutes,
+                    observations: names(&["teacher", "student"]),
+                },
+                PhasePlan {
+                    name: "evaluation".into(),
+                    kind: PhaseKind::Evaluation,
+                    target_iterations: 1,
+                    minutes: 0.0,
+                    observations: Vec::new(),
+                },
+            ],
+            config_toml: text.to_string(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedule_sets_the_phase_targets() {
+        let plan = RunPlan::from_toml(
+            "name = \"t\"\n[schedule]\noracle_iterations = 3\ndistill_iterations = 2\n[env]\nnum_envs = 2\n",
+            "t.toml",
+        )
+        .unwrap();
+        assert_eq!(plan.name, "t");
+        let targets: Vec<u64> = plan.phases.iter().map(|p| p.target_iterations).collect();
+        assert_eq!(targets, vec![3, 2, 1]);
+        assert_eq!(plan.phases[1].kind, PhaseKind::DistillDagger);
+    }
+
+    #[test]
+    fn a_bad_schedule_names_the_file_and_field() {
+        let error = RunPlan::from_toml("[schedule]\noracle_minutes = -1.0\n", "bad.toml").unwrap_err();
+        assert!(error.to_string().contains("bad.toml") && error.to_string().contains("oracle_minutes"), "{error}");
+    }
+}

@@ -1,0 +1,375 @@
+//! The coordinator's gRPC service and the run it owns.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use bytes::Bytes;
+use hover_proto::coordinator_server::Coordinator;
+use hover_proto::env_spec::check_env_spec;
+use hover_proto::limits::MessageLimits;
+use hover_proto::transfer::{reassemble, split, unpack_checkpoint_files};
+use hover_proto::{
+    CheckpointChunk, CheckpointHeader, CheckpointMeta, ControlPhaseRequest, EnvSpec, HeartbeatReply, HeartbeatRequest,
+    ListCheckpointsReply, ListCheckpointsRequest, PhaseControl, PhaseKind, PullCheckpointRequest, RegisterReply,
+    RegisterRequest, Role, RunConfigReply, RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest,
+    UploadCheckpointReply, WatchRunRequest,
+};
+use tokio::sync::watch;
+use tokio_stream::wrappers::WatchStream;
+use tonic::codegen::BoxStream;
+use tonic::{Request, Response, Status, Streaming};
+
+use super::registry::Registry;
+use super::{PersistedRun, RunPlan, RuntimeError};
+use crate::checkpoints::{CheckpointRequest, CheckpointStore, StoreError};
+
+/// Largest checkpoint accepted in an upload (bytes).
+const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
+
+/// The run: plan, persisted state, participants, checkpoints.
+pub struct Run {
+    pub plan: RunPlan,
+    pub run_dir: PathBuf,
+    pub store: CheckpointStore,
+    pub expected_spec: EnvSpec,
+    pub limits: MessageLimits,
+    pub heartbeat_interval: Duration,
+    inner: Mutex<Inner>,
+    broadcast: watch::Sender<RunState>,
+}
+
+struct Inner {
+    state: PersistedRun,
+    registry: Registry,
+    last_tick: Instant,
+    last_persist: Instant,
+    evaluating: bool,
+}
+
+impl Run {
+    pub fn new(
+        plan: RunPlan,
+        run_dir: PathBuf,
+        store: CheckpointStore,
+        expected_spec: EnvSpec,
+        state: PersistedRun,
+        limits: MessageLimits,
+        heartbeat_interval: Duration,
+    ) -> Run {
+        let broadcast = watch::channel(state.to_wire(&plan.phases)).0;
+        Run {
+            plan,
+            run_dir,
+            store,
+            expected_spec,
+            limits,
+            heartbeat_interval,
+            inner: Mutex::new(Inner {
+                state,
+                registry: Registry::default(),
+                last_tick: Instant::now(),
+                last_persist: Instant::now(),
+                evaluating: false,
+            }),
+            broadcast,
+        }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, Inner> {
+        self.inner.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// A participant silent for this long is not alive.
+    pub fn alive_timeout(&self) -> Duration {
+        self.heartbeat_interval * 4
+    }
+
+    pub fn run_state(&self) -> RunState {
+        self.lock().state.to_wire(&self.plan.phases)
+    }
+
+    /// Persists and broadcasts after a change of the run.
+    fn changed(&self, inner: &mut Inner) -> Result<(), RuntimeError> {
+        inner.state.save(&self.run_dir)?;
+        inner.last_persist = Instant::now();
+        let wire = inner.state.to_wire(&self.plan.phases);
+        self.broadcast.send_if_modified(|current| {
+            let changed = *current != wire;
+            *current = wire;
+            changed
+        });
+        Ok(())
+    }
+
+    /// Moves to the phase after `finished` (ignored when it is not the current phase).
+    pub fn phase_finished(&self, finished: &str) -> Result<(), RuntimeError> {
+        let mut inner = self.lock();
+        let Some(current) = self.plan.phases.get(inner.state.phase_index) else {
+            return Ok(());
+        };
+        if current.name != finished {
+            return Ok(());
+        }
+        inner.state.phase_index += 1;
+        inner.state.epoch += 1;
+        inner.state.phase_iteration = 0;
+        inner.state.phase_running_s = 0.0;
+        inner.state.end_requested = false;
+        inner.evaluating = false;
+        if inner.state.phase_index >= self.plan.phases.len() {
+            inner.state.phase_index = self.plan.phases.len() - 1;
+            inner.state.set_status(RunStatus::Completed);
+            println!("coordinator: run {} completed", inner.state.run_id);
+        } else {
+            println!(
+                "coordinator: phase {} done; phase {} starts (epoch {})",
+                finished, self.plan.phases[inner.state.phase_index].name, inner.state.epoch
+            );
+        }
+        self.changed(&mut inner)
+    }
+
+    /// Marks the run failed with `message`.
+    pub fn fail(&self, message: String) -> Result<(), RuntimeError> {
+        let mut inner = self.lock();
+        println!("coordinator: run failed: {message}");
+        inner.state.set_status(RunStatus::Failed);
+        inner.state.message = message;
+        self.changed(&mut inner)
+    }
+
+    /// Periodic work: phase clock and time limit, the learner's iteration, forgetting the silent.
+    /// Returns true when the evaluation phase should start now.
+    pub fn tick(&self) -> Result<bool, RuntimeError> {
+        let mut inner = self.lock();
+        let now = Instant::now();
+        let elapsed = now.duration_since(inner.last_tick).as_secs_f64();
+        inner.last_tick = now;
+        inner.registry.forget_silent(self.alive_timeout() * 30);
+        let running = inner.state.status() == RunStatus::Running;
+        let Some(phase) = self.plan.phases.get(inner.state.phase_index).cloned() else {
+            return Ok(false);
+        };
+        let mut changed = false;
+        if running {
+            inner.state.phase_running_s += elapsed;
+            if phase.minutes > 0.0 && inner.state.phase_running_s >= phase.minutes * 60.0 && !inner.state.end_requested {
+                println!("coordinator: phase {} reached its time limit", phase.name);
+                inner.state.end_requested = true;
+                changed = true;
+            }
+        }
+        if let Some(stats) = inner.registry.learner_stats(self.alive_timeout()) {
+            if let Some(iteration) = stats.gauges.get("iteration") {
+                let iteration = *iteration as u64;
+                if phase.kind != PhaseKind::Evaluation && iteration != inner.state.phase_iteration {
+                    inner.state.phase_iteration = iteration;
+                    changed = true;
+                }
+            }
+        }
+        let start_evaluation = running && phase.kind == PhaseKind::Evaluation && !inner.evaluating;
+        if start_evaluation {
+            inner.evaluating = true;
+        }
+        if changed || inner.last_persist.elapsed() > Duration::from_secs(2) {
+            self.changed(&mut inner)?;
+        }
+        Ok(start_evaluation)
+    }
+
+    fn control(&self, action: PhaseControl) -> Result<RunState, Status> {
+        let mut inner = self.lock();
+        let status = inner.state.status();
+        match (action, status) {
+            (_, RunStatus::Completed | RunStatus::Failed) => {
+                return Err(Status::failed_precondition(format!("the run is {}", status.as_str_name())))
+            }
+            (PhaseControl::Next, _) => inner.state.end_requested = true,
+            (PhaseControl::Pause, _) => inner.state.set_status(RunStatus::Paused),
+            (PhaseControl::Resume, _) => inner.state.set_status(RunStatus::Running),
+            (PhaseControl::Unspecified, _) => return Err(Status::invalid_argument("action: unspecified")),
+        }
+        println!("coordinator: operator asked {}", action.as_str_name());
+        self.changed(&mut inner).map_err(|e| Status::internal(e.to_string()))?;
+        Ok(inner.state.to_wire(&self.plan.phases))
+    }
+
+    /// Stores a checkpoint; a phase-end checkpoint of the current phase moves the run on.
+    pub fn store_checkpoint(&self, meta: &CheckpointMeta, files: &[(String, Bytes)]) -> Result<CheckpointMeta, StoreError> {
+        let request = CheckpointRequest {
+            run: if meta.run.is_empty() { self.plan.name.clone() } else { meta.run.clone() },
+            phase: meta.phase.clone(),
+            iteration: meta.iteration,
+            phase_end: meta.phase_end,
+        };
+        let borrowed: Vec<(&str, &[u8])> = files.iter().map(|(n, d)| (n.as_str(), d.as_ref())).collect();
+        let manifest = self.store.write(&request, &borrowed)?;
+        println!(
+            "coordinator: stored checkpoint {} ({} iteration {}{})",
+            manifest.id,
+            manifest.phase,
+            manifest.iteration,
+            if manifest.phase_end { ", phase end" } else { "" }
+        );
+        Ok(CheckpointMeta::from(&manifest))
+    }
+}
+
+fn store_status(error: StoreError) -> Status {
+    match error {
+        StoreError::NotFound { .. } => Status::not_found(error.to_string()),
+        StoreError::Corrupt { .. } => Status::data_loss(error.to_string()),
+        StoreError::InvalidName { .. } | StoreError::NoFiles => Status::invalid_argument(error.to_string()),
+        StoreError::Io { .. } => Status::internal(error.to_string()),
+    }
+}
+
+#[derive(Clone)]
+pub struct CoordinatorService {
+    pub run: Arc<Run>,
+}
+
+#[tonic::async_trait]
+impl Coordinator for CoordinatorService {
+    async fn get_run_config(&self, _: Request<RunConfigRequest>) -> Result<Response<RunConfigReply>, Status> {
+        Ok(Response::new(RunConfigReply {
+            run_config_toml: self.run.plan.config_toml.clone(),
+        }))
+    }
+
+    async fn register(&self, request: Request<RegisterRequest>) -> Result<Response<RegisterReply>, Status> {
+        let request = request.into_inner();
+        let role = request.role();
+        if role == Role::Unspecified {
+            return Err(Status::invalid_argument("role: unspecified"));
+        }
+        if request.instance_id.is_empty() {
+            return Err(Status::invalid_argument("instance_id: empty"));
+        }
+        check_env_spec(&self.run.expected_spec, request.env_spec.as_ref())?;
+        if role == Role::Learner && request.advertise_address.is_empty() {
+            return Err(Status::invalid_argument("advertise_address: a learner must say where actors reach it"));
+        }
+        let run = &self.run;
+        let (id, learner) = {
+            let mut inner = run.lock();
+            let id = inner
+                .registry
+                .register(role, &request.instance_id, &request.advertise_address);
+            (id, inner.registry.learner_address(run.alive_timeout()).unwrap_or_default())
+        };
+        println!("coordinator: {} registered as {id}", request.instance_id);
+        Ok(Response::new(RegisterReply {
+            assigned_id: id,
+            run_config_toml: run.plan.config_toml.clone(),
+            run: Some(run.run_state()),
+            heartbeat_interval_ms: run.heartbeat_interval.as_millis() as u32,
+            learner_address: learner,
+        }))
+    }
+
+    async fn heartbeat(&self, request: Request<HeartbeatRequest>) -> Result<Response<HeartbeatReply>, Status> {
+        let request = request.into_inner();
+        let run = &self.run;
+        let (known, learner) = {
+            let mut inner = run.lock();
+            let known = inner.registry.heartbeat(&request.assigned_id, request.stats);
+            (known, inner.registry.learner_address(run.alive_timeout()).unwrap_or_default())
+        };
+        Ok(Response::new(HeartbeatReply {
+            run: Some(run.run_state()),
+            reregister: !known,
+            learner_address: learner,
+        }))
+    }
+
+
+    async fn watch_run(&self, _: Request<WatchRunRequest>) -> Result<Response<BoxStream<RunState>>, Status> {
+        let stream = tokio_stream::StreamExt::map(WatchStream::new(self.run.broadcast.subscribe()), Ok);
+        Ok(Response::new(Box::pin(stream)))
+    }
+
+    async fn status(&self, _: Request<StatusRequest>) -> Result<Response<StatusReply>, Status> {
+        let run = &self.run;
+        let participants = run.lock().registry.infos(run.alive_timeout());
+        Ok(Response::new(StatusReply {
+            run: Some(run.run_state()),
+            participants,
+            latest_checkpoint_id: run.store.latest_id().map_err(store_status)?.unwrap_or_default(),
+        }))
+    }
+
+    async fn upload_checkpoint(
+        &self,
+        request: Request<Streaming<CheckpointChunk>>,
+    ) -> Result<Response<UploadCheckpointReply>, Status> {
+        let done = reassemble::<CheckpointChunk, _>(request.into_inner(), MAX_CHECKPOINT_BYTES).await?;
+        let files = unpack_checkpoint_files(&done.header, &done.payload)?;
+        let meta = done
+            .header
+            .meta
+            .clone()
+            .ok_or_else(|| Status::invalid_argument("header.meta: missing"))?;
+        let run = self.run.clone();
+        let stored = tokio::task::spawn_blocking(move || {
+            let stored = run.store_checkpoint(&meta, &files).map_err(store_status)?;
+            if stored.phase_end {
+                run.phase_finished(&stored.phase).map_err(|e| Status::internal(e.to_string()))?;
+            }
+            Ok::<_, Status>(stored)
+        })
+        .await
+        .map_err(|e| Status::internal(e.to_string()))??;
+        Ok(Response::new(UploadCheckpointReply { stored: Some(stored) }))
+    }
+
+    async fn list_checkpoints(
+        &self,
+        request: Request<ListCheckpointsRequest>,
+    ) -> Result<Response<ListCheckpointsReply>, Status> {
+        let wanted = request.into_inner().run;
+        let listing = self.run.store.list().map_err(store_status)?;
+        Ok(Response::new(ListCheckpointsReply {
+            checkpoints: listing
+                .checkpoints
+                .iter()
+                .filter(|m| wanted.is_empty() || m.run == wanted)
+                .map(CheckpointMeta::from)
+                .collect(),
+            latest_id: self.run.store.latest_id().map_err(store_status)?.unwrap_or_default(),
+        }))
+    }
+
+
+    async fn pull_checkpoint(
+        &self,
+        request: Request<PullCheckpointRequest>,
+    ) -> Result<Response<BoxStream<CheckpointChunk>>, Status> {
+        let id = request.into_inner().id;
+        let store = &self.run.store;
+        let id = if id.is_empty() {
+            store
+                .latest_id()
+                .map_err(store_status)?
+                .ok_or_else(|| Status::not_found("the store holds no checkpoint yet"))?
+        } else {
+            id
+        };
+        // Reading verifies every file and the whole checkpoint: a damaged one is refused, never sent.
+        let checkpoint = store.read(&id).map_err(store_status)?;
+        let payload = Bytes::from(checkpoint.payload());
+        let header = CheckpointHeader {
+            meta: Some(CheckpointMeta::from(&checkpoint.manifest)),
+            total_size: payload.len() as u64,
+        };
+        let frames: Vec<CheckpointChunk> = split(header, payload, self.run.limits.chunk_payload_bytes()).collect();
+        Ok(Response::new(Box::pin(tokio_stream::iter(frames.into_iter().map(Ok)))))
+    }
+
+    async fn control_phase(&self, request: Request<ControlPhaseRequest>) -> Result<Response<RunState>, Status> {
+        let action = request.into_inner().action();
+        self.run.control(action).map(Response::new)
+    }
+}

@@ -1,0 +1,39 @@
+//! kill -9 of the coordinator: restarted on the same run directory and address, it recovers the run
+//! state (run id, epoch, phase) from disk; the learner and the actor reconnect and the run finishes.
+
+use std::time::Duration;
+
+use hover_proto::{Role, RunStatus};
+use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
+
+#[test]
+fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
+    let run = LocalRun::new(&longer_config(8));
+    let mut coordinator = run.coordinator();
+    let _learner = run.learner();
+    let _actor = run.actor(0);
+    let address = run.address();
+    let before = wait_for(&address, Duration::from_secs(60), |s| phase_name(s) == "oracle" && iteration(s) >= 2);
+    let before = before.unwrap_or_else(|| panic!("the oracle phase did not start{}", run.logs_text()));
+    let run_before = before.run.clone().unwrap();
+    coordinator.kill9();
+    std::thread::sleep(Duration::from_millis(500));
+
+    let _restarted = run.coordinator();
+    let recovered = wait_for(&address, Duration::from_secs(30), |s| {
+        let alive = |role: Role| s.participants.iter().any(|p| p.role() == role && p.alive);
+        alive(Role::Learner) && alive(Role::Actor)
+    });
+    let logs = run.logs_text();
+    let recovered = recovered.unwrap_or_else(|| panic!("participants did not reconnect{logs}"));
+    let run_after = recovered.run.clone().unwrap();
+    assert_eq!(run_after.run_id, run_before.run_id, "the same run");
+    assert!(run_after.epoch >= run_before.epoch);
+    assert!(logs.contains("coordinator: recovered run"), "{logs}");
+
+    let done = wait_for(&address, Duration::from_secs(120), |s| {
+        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
+    });
+    let done = done.unwrap_or_else(|| panic!("the run did not finish after the coordinator restart{}", run.logs_text()));
+    assert_eq!(run_status(&done), RunStatus::Completed, "{}", run.logs_text());
+}

@@ -1,0 +1,54 @@
+//! A tiny run goes oracle → distill → evaluation end to end, with each role in its own process on
+//! loopback, and leaves verified checkpoints.
+
+use std::time::Duration;
+
+use hover_coordinator::checkpoints::{CheckpointStore, Retention};
+use hover_core::policy::MlpPolicy;
+use hover_proto::RunStatus;
+use hover_tests::{run_status, wait_for, LocalRun, TINY_CONFIG};
+
+#[test]
+fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
+    let run = LocalRun::new(TINY_CONFIG);
+    let mut coordinator = run.coordinator();
+    let mut learner = run.learner();
+    let mut actor = run.actor(0);
+    let done = wait_for(&run.address(), Duration::from_secs(150), |s| {
+        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
+    });
+    let logs = run.logs_text();
+    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
+    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+
+    for process in [&mut learner, &mut actor] {
+        let status = process.wait_exit(Duration::from_secs(15));
+        assert!(status.is_some_and(|s| s.success()), "{} did not exit cleanly: {status:?}{logs}", process.name);
+    }
+    coordinator.kill9();
+
+    let (store, _) = CheckpointStore::open(run.run_dir().join("checkpoints"), Retention::default()).unwrap();
+    let listing = store.list().unwrap();
+    assert!(listing.damaged.is_empty(), "{:?}", listing.damaged);
+    for (phase, input) in [("oracle", 913), ("distill", 1782)] {
+        let end = listing
+            .checkpoints
+            .iter()
+            .find(|m| m.phase == phase && m.phase_end)
+            .unwrap_or_else(|| panic!("no phase-end {phase} checkpoint in {:?}", listing.checkpoints));
+        let checkpoint = store.read(&end.id).expect("the checkpoint verifies");
+        let policy = MlpPolicy::from_safetensors(checkpoint.file("policy.safetensors").unwrap()).unwrap();
+        assert_eq!(policy.input_size(), input, "{phase}");
+        assert!(checkpoint.file("state.safetensors").is_some());
+        let target = if phase == "oracle" { 3 } else { 2 };
+        assert_eq!(end.iteration, target, "{phase}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.run_dir().join("evaluation.json")).unwrap()).unwrap();
+    let survival = report["metrics"]["survival"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&survival), "{report}");
+    assert!(report["metrics"]["mpjpe_mm"].as_f64().unwrap() > 0.0, "{report}");
+    let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
+    assert!(csv.starts_with("iteration,Train/mean_reward"), "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
+}

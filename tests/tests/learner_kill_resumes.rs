@@ -1,0 +1,62 @@
+//! kill -9 of the learner: restarted, it resumes from the newest checkpoint of the phase (optimiser,
+//! normalisers, counters and generators come back with it), the iteration count continues from that
+//! checkpoint and the training curve goes on instead of starting again.
+
+use std::time::Duration;
+
+use hover_coordinator::checkpoints::{CheckpointStore, Retention};
+use hover_proto::RunStatus;
+use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
+
+#[test]
+fn killed_learner_resumes_from_its_last_checkpoint() {
+    let run = LocalRun::new(&longer_config(8));
+    let _coordinator = run.coordinator();
+    let mut learner = run.learner();
+    let _actor = run.actor(0);
+    let address = run.address();
+    let reached = wait_for(&address, Duration::from_secs(60), |s| phase_name(s) == "oracle" && iteration(s) >= 3);
+    reached.unwrap_or_else(|| panic!("the oracle phase did not reach iteration 3{}", run.logs_text()));
+    learner.kill9();
+
+    let (store, _) = CheckpointStore::open(run.run_dir().join("checkpoints"), Retention::default()).unwrap();
+    let newest = store
+        .list()
+        .unwrap()
+        .checkpoints
+        .iter()
+        .filter(|m| m.phase == "oracle")
+        .map(|m| m.iteration)
+        .max()
+        .expect("an oracle checkpoint before the kill");
+    assert!(newest >= 2, "checkpoints every 2 iterations: newest {newest}");
+
+    let restarted = run.learner();
+    let done = wait_for(&address, Duration::from_secs(120), |s| {
+        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
+    });
+    let logs = run.logs_text();
+    let done = done.unwrap_or_else(|| panic!("the run did not finish after the learner restart{logs}"));
+    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    let resumed = format!("resuming oracle from checkpoint");
+    assert!(restarted.log_text().contains(&resumed), "{logs}");
+    assert!(
+        restarted.log_text().contains(&format!("(iteration {newest})")),
+        "resumed from iteration {newest}{logs}"
+    );
+
+    // The curve: iterations 1.. up to the kill, then again from the checkpoint's iteration + 1, never
+    // from 1.
+    let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
+    let iterations: Vec<u64> = csv
+        .lines()
+        .skip(1)
+        .map(|line| line.split(',').next().unwrap().parse::<f64>().unwrap() as u64)
+        .collect();
+    assert_eq!(iterations.iter().filter(|&&i| i == 1).count(), 1, "{csv}");
+    let restart = iterations.windows(2).position(|w| w[1] <= w[0]);
+    if let Some(at) = restart {
+        assert_eq!(iterations[at + 1], newest + 1, "the curve continues from the checkpoint: {csv}");
+    }
+    assert_eq!(*iterations.last().unwrap(), 8, "{csv}");
+}

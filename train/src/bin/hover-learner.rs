@@ -1,0 +1,57 @@
+//! `hover-learner`: the learner of a distributed run. Every setting comes from a flag or an environment
+//! variable; logs go to stdout; fatal errors exit non-zero.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use clap::Parser;
+use hover_proto::limits::MessageLimits;
+use hover_train::role::{run_learner, LearnerOptions};
+
+#[derive(Parser)]
+#[command(version, about = "HOVER learner: trains on the actors' trajectories and publishes policies")]
+struct Cli {
+    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    #[arg(long, env = "HOVER_COORDINATOR")]
+    coordinator: String,
+    /// The run's shared bearer token.
+    #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
+    token: String,
+    /// Where the learner service listens.
+    #[arg(long, env = "HOVER_LEARNER_LISTEN", default_value = "0.0.0.0:50052")]
+    listen: SocketAddr,
+    /// The address actors are given (default: http://<listen address>).
+    #[arg(long, env = "HOVER_LEARNER_ADVERTISE")]
+    advertise: Option<String>,
+    /// Where curves and the resolved config are written.
+    #[arg(long, env = "HOVER_LEARNER_OUT", default_value = "runs/learner")]
+    out: PathBuf,
+    /// Name stable across restarts (default: host name).
+    #[arg(long, env = "HOVER_INSTANCE_ID")]
+    instance_id: Option<String>,
+    /// Chunks of policy versions more than this behind the latest are dropped and counted.
+    #[arg(long, env = "HOVER_MAX_POLICY_LAG", default_value_t = 1)]
+    max_policy_lag: u64,
+    /// Largest gRPC message in either direction (bytes).
+    #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
+    max_message_bytes: usize,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let options = LearnerOptions {
+        coordinator: cli.coordinator,
+        token: cli.token,
+        listen: cli.listen,
+        advertise: cli.advertise,
+        out: cli.out,
+        instance_id: cli
+            .instance_id
+            .unwrap_or_else(|| std::env::var("HOSTNAME").unwrap_or_else(|_| "learner".into())),
+        max_policy_lag: cli.max_policy_lag,
+        limits: MessageLimits::symmetric(cli.max_message_bytes)?,
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    runtime.block_on(run_learner(options))?;
+    Ok(())
+}

@@ -1,0 +1,195 @@
+//! The learner role of the distributed runtime (`hover-learner`): it serves the learner service to the
+//! actors, follows the coordinator's phases, assembles batches from all actors, bounds policy lag,
+//! updates, publishes policy versions, uploads checkpoints on a schedule and at phase ends, and resumes
+//! from the newest checkpoint of the running phase after a restart.
+//!
+//! It lives in `hover-train` rather than `hover-learner` because it reuses the run configuration, the
+//! CSV curves and the phase checkpoints of the single-process trainer, and because `hover-learner` stays
+//! free of transports and of the simulator.
+
+mod assemble;
+mod link;
+mod phases;
+mod service;
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use hover_actor::role::env_spec;
+use hover_core::robot::RobotModel;
+use hover_proto::auth::{AttachBearer, RequireBearer};
+use hover_proto::limits::MessageLimits;
+use hover_proto::transport::{self};
+use hover_proto::{RunConfigRequest, RunState};
+use tokio::sync::{mpsc, watch};
+use tokio_stream::wrappers::TcpListenerStream;
+
+pub use assemble::{distillation_batch, rollout_batch};
+pub use service::{is_stale, LearnerService, Published, CREDIT};
+
+use crate::{RunConfig, TrainError};
+
+/// Everything the learner role needs to join a run.
+#[derive(Clone, Debug)]
+pub struct LearnerOptions {
+    /// e.g. `http://127.0.0.1:50051`.
+    pub coordinator: String,
+    pub token: String,
+    /// Where the learner service listens (port 0 picks a free one).
+    pub listen: SocketAddr,
+    /// The address actors are told (default: `http://<listen address>`).
+    pub advertise: Option<String>,
+    /// Where curves and the resolved config are written.
+    pub out: PathBuf,
+    pub instance_id: String,
+    /// Chunks from policy versions more than this behind the latest are dropped and counted.
+    pub max_policy_lag: u64,
+    pub limits: MessageLimits,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RoleError {
+    #[error("transport: {0}")]
+    Transport(#[from] transport::TransportError),
+    #[error("rpc {call}: {status}")]
+    Rpc { call: &'static str, status: tonic::Status },
+    #[error("transfer: {0}")]
+    Transfer(#[from] hover_proto::transfer::TransferError),
+    #[error("the coordinator refused this learner: {0}")]
+    Refused(String),
+    #[error("{0}")]
+    Protocol(String),
+    #[error("listening on {address}: {source}")]
+    Listen { address: SocketAddr, source: std::io::Error },
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    #[error(transparent)]
+    Learner(#[from] hover_learner::LearnerError),
+    #[error(transparent)]
+    Checkpoint(#[from] hover_learner::CheckpointError),
+    #[error(transparent)]
+    Actor(#[from] hover_actor::role::ActorError),
+}
+
+impl RoleError {
+    /// The coordinator could not be reached or dropped the call: worth retrying.
+    pub fn is_transient(&self) -> bool {
+        match self {
+            RoleError::Transport(_) => true,
+            RoleError::Rpc { status, .. } => matches!(
+                status.code(),
+                tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Cancelled | tonic::Code::DeadlineExceeded
+            ),
+            RoleError::Transfer(hover_proto::transfer::TransferError::Stream { .. }) => true,
+            _ => false,
+        }
+    }
+}
+
+/// Runs the learner until the run completes (Ok) or a fatal error.
+pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
+    let auth = AttachBearer::new(&options.token).map_err(|e| RoleError::Refused(e.to_string()))?;
+    let mut client = connect_with_retry(&options, &auth).await?;
+    let text = client
+        .get_run_config(RunConfigRequest {})
+        .await
+        .map_err(|status| RoleError::Rpc {
+            call: "GetRunConfig",
+            status,
+        })?
+        .into_inner()
+        .run_config_toml;
+    let config = RunConfig::parse(&text, "run config from the coordinator", &[])?;
+    std::fs::create_dir_all(&options.out).map_err(|source| TrainError::Io {
+        path: options.out.clone(),
+        source,
+    })?;
+    let resolved = options.out.join("config.toml");
+    std::fs::write(&resolved, config.to_toml()?).map_err(|source| TrainError::Io { path: resolved, source })?;
+    let model = RobotModel::h1();
+    let spec = env_spec(&model, &config.env)?;
+
+    let listener = tokio::net::TcpListener::bind(options.listen)
+        .await
+        .map_err(|source| RoleError::Listen {
+            address: options.listen,
+            source,
+        })?;
+    let bound = listener.local_addr().map_err(|source| RoleError::Listen {
+        address: options.listen,
+        source,
+    })?;
+    let advertise = options.advertise.clone().unwrap_or_else(|| format!("http://{bound}"));
+    let (chunk_tx, chunk_rx) = mpsc::channel(2 * CREDIT as usize);
+    let shared = Arc::new(service::Shared {
+        spec: spec.clone(),
+        limits: options.limits,
+        rules: Mutex::new(service::IntakeRules {
+            closed: true,
+            ..Default::default()
+        }),
+        policy: watch::channel(None).0,
+        counters: Default::default(),
+        chunks: chunk_tx,
+    });
+    let service = transport::learner_service(
+        LearnerService { shared: shared.clone() },
+        RequireBearer::new(&options.token).map_err(|e| RoleError::Refused(e.to_string()))?,
+        options.limits,
+    );
+    let server = transport::server_builder(None)?
+        .add_service(service)
+        .serve_with_incoming(TcpListenerStream::new(listener));
+    let server = tokio::spawn(server);
+    println!("learner: serving actors on {bound} (advertised as {advertise})");
+
+    let who = link::Identity {
+        instance_id: options.instance_id.clone(),
+        spec,
+        advertise,
+    };
+    let (id, state, interval) = link::register(&mut client, &who).await?;
+    println!("learner: registered as {id}");
+    let (run_tx, run_rx) = watch::channel(state);
+    let report = Arc::new(Mutex::new(link::Report::default()));
+    let heartbeat = tokio::spawn(link::heartbeats(
+        client.clone(),
+        who,
+        id,
+        interval,
+        report.clone(),
+        run_tx,
+    ));
+    let context = phases::Context {
+        config,
+        options: options.clone(),
+        shared,
+        client,
+        report,
+        runtime: tokio::runtime::Handle::current(),
+    };
+    let result = tokio::task::spawn_blocking(move || phases::follow(&context, chunk_rx, run_rx))
+        .await
+        .map_err(|e| RoleError::Protocol(format!("training loop panicked: {e}")))?;
+    heartbeat.abort();
+    server.abort();
+    result
+}
+
+async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Result<link::Client, RoleError> {
+    let mut delay = std::time::Duration::from_millis(200);
+    loop {
+        match transport::connect(&options.coordinator, None, transport::DEFAULT_CONNECT_TIMEOUT).await {
+            Ok(channel) => return Ok(transport::coordinator_client(channel, auth.clone(), options.limits)),
+            Err(error) => {
+                println!("learner: coordinator at {}: {error}; retrying in {delay:?}", options.coordinator);
+                tokio::time::sleep(delay).await;
+                delay = (delay * 2).min(std::time::Duration::from_secs(5));
+            }
+        }
+    }
+}
+
+/// The run state a participant follows.
+pub type RunWatch = watch::Receiver<RunState>;

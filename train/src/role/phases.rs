@@ -1,0 +1,491 @@
+//! The learner's training loop: follows the coordinator's phases, resumes from the newest checkpoint of
+//! the running phase, trains on the actors' chunks, publishes versions, uploads checkpoints, and ends a
+//! phase by uploading its phase-end checkpoint (the coordinator then moves the run on).
+
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use bytes::Bytes;
+use hover_learner::{Checkpoint, CheckpointManifest, DaggerDims, DaggerLearner, PpoDims, PpoLearner};
+use hover_proto::trajectory::TrajectoryRequirements;
+use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
+use tokio::sync::mpsc;
+
+use super::link::{self, Client, Report};
+use super::service::{is_stale, IntakeRules, Published, Shared};
+use super::{distillation_batch, rollout_batch, LearnerOptions, RoleError, RunWatch};
+use crate::log::CsvLog;
+use crate::{RunConfig, POLICY_FILE};
+
+/// Names of a learner checkpoint's files inside a store checkpoint.
+pub const LEARNER_MANIFEST_FILE: &str = "learner_manifest.json";
+pub const LEARNER_TENSORS_FILE: &str = "state.safetensors";
+
+pub struct Context {
+    pub config: RunConfig,
+    pub options: LearnerOptions,
+    pub shared: Arc<Shared>,
+    pub client: Client,
+    pub report: Arc<Mutex<Report>>,
+    pub runtime: tokio::runtime::Handle,
+}
+
+const ORACLE_COLUMNS: [&str; 13] = [
+    "iteration",
+    "Train/mean_reward",
+    "Train/mean_episode_length",
+    "Train/survival",
+    "Train/mean_step_reward",
+    "Loss/value_function",
+    "Loss/surrogate",
+    "Loss/entropy",
+    "Policy/mean_kl",
+    "Loss/learning_rate",
+    "Perf/total_fps",
+    "Perf/policy_lag",
+    "Perf/stale_chunks",
+];
+
+const DISTILL_COLUMNS: [&str; 9] = [
+    "iteration",
+    "Train/mean_reward",
+    "Train/mean_episode_length",
+    "Train/survival",
+    "Loss/distillation",
+    "Loss/learning_rate",
+    "Perf/total_fps",
+    "Perf/policy_lag",
+    "Perf/stale_chunks",
+];
+
+/// Follows the run until it completes.
+pub fn follow(context: &Context, mut chunks: mpsc::Receiver<TrajectoryChunk>, mut run: RunWatch) -> Result<(), RoleError> {
+    loop {
+        let state = run.borrow_and_update().clone();
+        let phase = state.phase.clone().unwrap_or_default();
+        match state.status() {
+            RunStatus::Completed | RunStatus::Failed => {
+                println!("learner: run {}", state.status().as_str_name());
+                return Ok(());
+            }
+            RunStatus::Running | RunStatus::Paused => {}
+            _ => {
+                wait_for_change(context, &mut run);
+                continue;
+            }
+        }
+        match phase.kind() {
+            PhaseKind::OraclePpo => OraclePhase::run(context, &state, &mut chunks, &mut run)?,
+            PhaseKind::DistillDagger => distill(context, &state, &mut chunks, &mut run)?,
+            _ => {
+                close_intake(context);
+                wait_for_change(context, &mut run);
+            }
+        }
+    }
+}
+
+fn wait_for_change(context: &Context, run: &mut RunWatch) {
+    let _ = context
+        .runtime
+        .block_on(async { tokio::time::timeout(Duration::from_secs(1), run.changed()).await });
+}
+
+fn close_intake(context: &Context) {
+    context.shared.rules.lock().expect("rules lock").closed = true;
+}
+
+fn open_intake(context: &Context, epoch: u64, requirements: TrajectoryRequirements, chunks: &mut mpsc::Receiver<TrajectoryChunk>) {
+    *context.shared.rules.lock().expect("rules lock") = IntakeRules {
+        epoch,
+        steps: context.config.schedule.steps_per_env as u32,
+        requirements,
+        max_policy_lag: context.options.max_policy_lag,
+        closed: false,
+    };
+    while chunks.try_recv().is_ok() {}
+}
+
+/// Versions start from the process's start time so that a restarted learner's versions never collide
+/// with those published before (chunks of the old versions are then stale).
+fn version_base() -> u64 {
+    let seconds = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    seconds << 20
+}
+
+fn publish(context: &Context, version: u64, network: &str, iteration: u64, safetensors: Vec<u8>) {
+    context.shared.policy.send_replace(Some(Published {
+        version,
+        network: network.to_string(),
+        iteration,
+        safetensors: Bytes::from(safetensors),
+    }));
+}
+
+/// Retries `call` while the coordinator cannot be reached (it may be restarting), for up to two minutes.
+fn with_retry<T>(what: &str, mut call: impl FnMut() -> Result<T, RoleError>) -> Result<T, RoleError> {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        match call() {
+            Err(error) if error.is_transient() && Instant::now() < deadline => {
+                println!("learner: {what}: {error}; retrying");
+                std::thread::sleep(Duration::from_millis(500));
+            }
+            result => return result,
+        }
+    }
+}
+
+/// The newest checkpoint of `phase` from the coordinator's store, as a learner checkpoint.
+fn newest_checkpoint(context: &Context, phase: &str) -> Result<Option<(CheckpointMeta, Checkpoint)>, RoleError> {
+    with_retry("reading checkpoints", || newest_checkpoint_once(context, phase))
+}
+
+fn newest_checkpoint_once(context: &Context, phase: &str) -> Result<Option<(CheckpointMeta, Checkpoint)>, RoleError> {
+    let mut client = context.client.clone();
+    context.runtime.block_on(async {
+        let Some(meta) = link::newest_of_phase(&mut client, phase).await? else {
+            return Ok(None);
+        };
+        let files = link::pull(&mut client, &meta.id).await?;
+        let file = |name: &str| {
+            files
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, data)| data.clone())
+                .ok_or_else(|| RoleError::Protocol(format!("checkpoint {}: file {name} missing", meta.id)))
+        };
+        let manifest: CheckpointManifest = serde_json::from_slice(&file(LEARNER_MANIFEST_FILE)?)
+            .map_err(|e| RoleError::Protocol(format!("checkpoint {}: {LEARNER_MANIFEST_FILE}: {e}", meta.id)))?;
+        let checkpoint = Checkpoint {
+            manifest,
+            tensors: file(LEARNER_TENSORS_FILE)?.to_vec(),
+        };
+        checkpoint.verify()?;
+        Ok(Some((meta, checkpoint)))
+    })
+}
+
+fn upload(
+    context: &Context,
+    phase: &PhaseState,
+    iteration: u64,
+    phase_end: bool,
+    checkpoint: &Checkpoint,
+    policy: Vec<u8>,
+) -> Result<CheckpointMeta, RoleError> {
+    let manifest = serde_json::to_vec_pretty(&checkpoint.manifest)
+        .map_err(|e| RoleError::Protocol(format!("serialising the checkpoint manifest: {e}")))?;
+    let files = vec![
+        (LEARNER_MANIFEST_FILE.to_string(), manifest),
+        (LEARNER_TENSORS_FILE.to_string(), checkpoint.tensors.clone()),
+        (POLICY_FILE.to_string(), policy),
+    ];
+    let meta = CheckpointMeta {
+        run: context.config.name.clone(),
+        phase: phase.name.clone(),
+        iteration,
+        phase_end,
+        ..Default::default()
+    };
+    let stored = with_retry("uploading a checkpoint", || {
+        let mut client = context.client.clone();
+        context
+            .runtime
+            .block_on(link::upload(&mut client, &context.shared.limits, meta.clone(), files.clone()))
+    })?;
+    println!(
+        "learner: checkpoint {} ({} iteration {iteration}{})",
+        stored.id,
+        phase.name,
+        if phase_end { ", phase end" } else { "" }
+    );
+    Ok(stored)
+}
+
+/// Chunks for one batch of at least `samples` samples; `None` when the phase changed meanwhile.
+/// Chunks that went stale while queued are dropped and counted.
+fn gather(
+    context: &Context,
+    epoch: u64,
+    samples: usize,
+    chunks: &mut mpsc::Receiver<TrajectoryChunk>,
+    run: &mut RunWatch,
+) -> Option<(Vec<TrajectoryChunk>, f64)> {
+    let mut batch = Vec::new();
+    let mut have = 0;
+    let mut lag_sum = 0.0;
+    while have < samples {
+        {
+            let state = run.borrow();
+            if state.epoch != epoch || state.status() != RunStatus::Running {
+                return None;
+            }
+        }
+        let received = context
+            .runtime
+            .block_on(async { tokio::time::timeout(Duration::from_millis(200), chunks.recv()).await });
+        let Ok(Some(chunk)) = received else { continue };
+        let latest = context.shared.latest_version();
+        if is_stale(chunk.policy_version, latest, context.options.max_policy_lag) {
+            context.shared.counters.stale.fetch_add(1, Ordering::Relaxed);
+            continue;
+        }
+        lag_sum += (latest - chunk.policy_version) as f64;
+        have += (chunk.steps * chunk.envs) as usize;
+        batch.push(chunk);
+    }
+    let lag = lag_sum / batch.len().max(1) as f64;
+    Some((batch, lag))
+}
+
+/// Episode means over the chunks' finished episodes: return, length, survival.
+fn episode_means(chunks: &[TrajectoryChunk]) -> (f64, f64, f64) {
+    let episodes: Vec<_> = chunks.iter().flat_map(|c| c.episodes.iter()).collect();
+    if episodes.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let n = episodes.len() as f64;
+    (
+        episodes.iter().map(|e| f64::from(e.total_reward)).sum::<f64>() / n,
+        episodes.iter().map(|e| f64::from(e.length)).sum::<f64>() / n,
+        episodes.iter().filter(|e| e.survived).count() as f64 / n,
+    )
+}
+
+fn report(context: &Context, version: u64, gauges: &[(&str, f64)]) {
+    let mut report = context.report.lock().expect("report lock");
+    report.stats.policy_version = version;
+    report.stats.chunks_dropped = context.shared.counters.stale.load(Ordering::Relaxed);
+    report.stats.chunks_sent = context.shared.counters.accepted.load(Ordering::Relaxed);
+    for (name, value) in gauges {
+        report.gauges.insert(name.to_string(), *value);
+    }
+}
+
+fn phase_should_end(state: &RunState, target: u64, iteration: u64) -> bool {
+    iteration >= target || state.phase.as_ref().is_some_and(|p| p.end_requested)
+}
+
+/// Waits until the coordinator has moved on from `epoch`.
+fn wait_for_next_phase(context: &Context, epoch: u64, run: &mut RunWatch) {
+    while run.borrow().epoch == epoch && run.borrow().status() == RunStatus::Running {
+        wait_for_change(context, run);
+    }
+}
+
+struct OraclePhase;
+
+impl OraclePhase {
+    fn run(
+        context: &Context,
+        state: &RunState,
+        chunks: &mut mpsc::Receiver<TrajectoryChunk>,
+        run: &mut RunWatch,
+    ) -> Result<(), RoleError> {
+        let phase = state.phase.clone().unwrap_or_default();
+        let config = &context.config;
+        let spec = &context.shared.spec;
+        let width = |name: &str| spec.observation(name).map_or(0, |l| l.size as usize);
+        let mut learner = match newest_checkpoint(context, &phase.name)? {
+            Some((meta, checkpoint)) => {
+                println!("learner: resuming {} from checkpoint {} (iteration {})", phase.name, meta.id, meta.iteration);
+                PpoLearner::from_checkpoint(&checkpoint)?
+            }
+            None => PpoLearner::new(
+                config.ppo.clone(),
+                PpoDims {
+                    observations: width("teacher"),
+                    critic_observations: width("critic"),
+                    actions: spec.action_size as usize,
+                },
+            )?,
+        };
+        let target = phase.target_iterations;
+        let base = version_base();
+        let out = context.options.out.join("oracle_progress.csv");
+        let mut csv = CsvLog::append(&out, &ORACLE_COLUMNS)?;
+        open_intake(
+            context,
+            state.epoch,
+            TrajectoryRequirements {
+                observations: vec!["teacher".into(), "critic".into()],
+                policy_gradient: true,
+            },
+            chunks,
+        );
+        let samples = config.env.num_envs * config.schedule.steps_per_env;
+        loop {
+            let version = base + learner.iteration();
+            publish(context, version, "oracle", learner.iteration(), learner.export_acting_policy()?);
+            let current = run.borrow().clone();
+            if current.epoch != state.epoch {
+                return Ok(());
+            }
+            if phase_should_end(&current, target, learner.iteration()) {
+                close_intake(context);
+                upload(context, &phase, learner.iteration(), true, &learner.checkpoint()?, learner.export_acting_policy()?)?;
+                wait_for_next_phase(context, state.epoch, run);
+                return Ok(());
+            }
+            let started = Instant::now();
+            let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, chunks, run) else {
+                if run.borrow().status() == RunStatus::Paused {
+                    wait_for_change(context, run);
+                }
+                continue;
+            };
+            let batch = rollout_batch(&batch_chunks, &learner)?;
+            let stats = learner.update(&batch)?;
+            let iteration = learner.iteration();
+            let fps = batch.samples() as f64 / started.elapsed().as_secs_f64();
+            let (mean_return, mean_length, survival) = episode_means(&batch_chunks);
+            let mean_step_reward = batch.rewards.iter().map(|r| f64::from(*r)).sum::<f64>() / batch.samples() as f64;
+            let stale = context.shared.counters.stale.load(Ordering::Relaxed) as f64;
+            let row = [
+                iteration as f64,
+                mean_return,
+                mean_length,
+                survival,
+                mean_step_reward,
+                stats.mean_value_loss,
+                stats.mean_surrogate_loss,
+                stats.mean_entropy,
+                stats.mean_kl,
+                stats.learning_rate,
+                fps,
+                lag,
+                stale,
+            ];
+            csv.row(&row).map_err(|source| crate::TrainError::Io {
+                path: out.clone(),
+                source,
+            })?;
+            println!(
+                "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | value loss {:>8.4} | kl {:>6.4} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
+                phase.name, stats.mean_value_loss, stats.mean_kl
+            );
+            report(
+                context,
+                base + iteration,
+                &[
+                    ("iteration", iteration as f64),
+                    ("mean_reward", mean_return),
+                    ("mean_episode_length", mean_length),
+                    ("fps", fps),
+                    ("policy_lag", lag),
+                    ("stale_chunks", stale),
+                ],
+            );
+            let interval = config.schedule.checkpoint_interval;
+            if interval > 0 && iteration % interval == 0 && iteration < target {
+                upload(context, &phase, iteration, false, &learner.checkpoint()?, learner.export_acting_policy()?)?;
+            }
+        }
+    }
+}
+
+fn distill(
+    context: &Context,
+    state: &RunState,
+    chunks: &mut mpsc::Receiver<TrajectoryChunk>,
+    run: &mut RunWatch,
+) -> Result<(), RoleError> {
+    let phase = state.phase.clone().unwrap_or_default();
+    let config = &context.config;
+    let spec = &context.shared.spec;
+    let (oracle_meta, oracle_checkpoint) = newest_checkpoint(context, "oracle")?
+        .ok_or_else(|| RoleError::Protocol("distillation needs an oracle checkpoint, and the store has none".into()))?;
+    let oracle = PpoLearner::from_checkpoint(&oracle_checkpoint)?;
+    println!("learner: distilling the oracle of checkpoint {}", oracle_meta.id);
+    let mut student = match newest_checkpoint(context, &phase.name)? {
+        Some((meta, checkpoint)) => {
+            println!("learner: resuming {} from checkpoint {} (iteration {})", phase.name, meta.id, meta.iteration);
+            DaggerLearner::from_checkpoint(&checkpoint)?
+        }
+        None => DaggerLearner::new(
+            config.dagger.clone(),
+            DaggerDims {
+                observations: spec.observation("student").map_or(0, |l| l.size as usize),
+                actions: spec.action_size as usize,
+            },
+        )?,
+    };
+    let target = phase.target_iterations;
+    let base = version_base();
+    let out = context.options.out.join("distill_progress.csv");
+    let mut csv = CsvLog::append(&out, &DISTILL_COLUMNS)?;
+    open_intake(
+        context,
+        state.epoch,
+        TrajectoryRequirements {
+            observations: vec!["teacher".into(), "student".into()],
+            policy_gradient: false,
+        },
+        chunks,
+    );
+    let samples = config.env.num_envs * config.schedule.steps_per_env;
+    loop {
+        let version = base + student.iteration();
+        publish(context, version, "student", student.iteration(), student.export_acting_policy()?);
+        let current = run.borrow().clone();
+        if current.epoch != state.epoch {
+            return Ok(());
+        }
+        if phase_should_end(&current, target, student.iteration()) {
+            close_intake(context);
+            upload(context, &phase, student.iteration(), true, &student.checkpoint()?, student.export_acting_policy()?)?;
+            wait_for_next_phase(context, state.epoch, run);
+            return Ok(());
+        }
+        let started = Instant::now();
+        let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, chunks, run) else {
+            if run.borrow().status() == RunStatus::Paused {
+                wait_for_change(context, run);
+            }
+            continue;
+        };
+        let batch = distillation_batch(&batch_chunks, &oracle)?;
+        let stats = student.update(&batch)?;
+        let iteration = student.iteration();
+        let fps = batch.samples as f64 / started.elapsed().as_secs_f64();
+        let (mean_return, mean_length, survival) = episode_means(&batch_chunks);
+        let stale = context.shared.counters.stale.load(Ordering::Relaxed) as f64;
+        let row = [
+            iteration as f64,
+            mean_return,
+            mean_length,
+            survival,
+            stats.mean_loss,
+            stats.learning_rate,
+            fps,
+            lag,
+            stale,
+        ];
+        csv.row(&row).map_err(|source| crate::TrainError::Io {
+            path: out.clone(),
+            source,
+        })?;
+        println!(
+            "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | loss {:>8.4} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
+            phase.name, stats.mean_loss
+        );
+        report(
+            context,
+            base + iteration,
+            &[
+                ("iteration", iteration as f64),
+                ("mean_reward", mean_return),
+                ("mean_episode_length", mean_length),
+                ("fps", fps),
+                ("policy_lag", lag),
+                ("stale_chunks", stale),
+            ],
+        );
+        let interval = config.schedule.checkpoint_interval;
+        if interval > 0 && iteration % interval == 0 && iteration < target {
+            upload(context, &phase, iteration, false, &student.checkpoint()?, student.export_acting_policy()?)?;
+        }
+    }
+}
