@@ -2,3 +2,4 @@
 pub mod env;
 pub mod eval;
 pub mod sim;
+pub mod role;

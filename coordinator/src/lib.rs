@@ -3,3 +3,4 @@
 pub mod checkpoints;
 pub mod evaluation;
 pub mod report;
+pub mod runtime;
