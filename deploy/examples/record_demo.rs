@@ -6,10 +6,10 @@
 use std::fs::File;
 use std::io::BufWriter;
 
+use hover_core::command::NamedMode;
 use hover_core::kinematics;
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
-use hover_deploy::command_mode::CommandMode;
 use hover_deploy::mcap_recorder::{McapRecorder, RecorderOptions};
 use hover_deploy::recording_check::verify_recording;
 
@@ -35,13 +35,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         reference.q[shoulders[0]] = 0.6 + 0.5 * ((t + 0.1) * 2.0).sin();
         let poses = kinematics::body_poses(&model, &reference.root, &reference.q);
         let keypoints = kinematics::keypoint_positions(&model, &poses);
-        let mode = if t < 5.0 {
-            CommandMode::TwoHands
-        } else {
-            CommandMode::Full
-        };
+        let mode = if t < 5.0 { NamedMode::TwoHands } else { NamedMode::Full };
         let bits: Vec<bool> = (0..keypoints.len())
-            .map(|i| mode == CommandMode::Full || hands.contains(&i))
+            .map(|i| mode == NamedMode::Full || hands.contains(&i))
             .collect();
         recorder.record_reference(t, &keypoints, Some(&bits))?;
         recorder.record_mask(t, Some(mode), &bits)?;

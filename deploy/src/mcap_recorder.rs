@@ -25,11 +25,11 @@ use hover_core::state::RobotState;
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::command_mode::CommandMode;
 use crate::foxglove::{
     schemas, Color, CommandMaskMessage, Cube, Cylinder, FrameTransform, FrameTransforms, JointState, Primitives,
     SceneEntity, SceneUpdate, Sphere, Stamp,
 };
+use hover_core::command::NamedMode;
 
 pub const TOPIC_TRANSFORMS: &str = "/tf";
 pub const TOPIC_ROBOT_SCENE: &str = "/robot/scene";
@@ -268,7 +268,7 @@ impl<W: Write + Seek> McapRecorder<W> {
     }
 
     /// Records the active command mask at `time`.
-    pub fn record_mask(&mut self, time: f64, mode: Option<CommandMode>, bits: &[bool]) -> Result<(), RecorderError> {
+    pub fn record_mask(&mut self, time: f64, mode: Option<NamedMode>, bits: &[bool]) -> Result<(), RecorderError> {
         if bits.len() != self.mask_names.len() {
             return Err(RecorderError::WrongSize {
                 what: "command mask",
@@ -279,7 +279,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         let stamp = Stamp::from_seconds(time)?;
         let message = CommandMaskMessage {
             timestamp: stamp,
-            mode: mode.map(CommandMode::name),
+            mode: mode.map(NamedMode::name),
             names: &self.mask_names,
             bits,
             active: bits.iter().filter(|&&b| b).count(),

@@ -55,4 +55,9 @@ pub trait RobotInterface {
     /// Applies `command` until the next call. Implementations must not reinterpret a damping command as a
     /// position command.
     fn write_command(&mut self, command: &JointCommand) -> Result<(), Self::Error>;
+
+    /// The joint torques (N·m) of the last period, if the backend measures them.
+    fn efforts(&self) -> Option<&[f64]> {
+        None
+    }
 }

@@ -13,12 +13,14 @@
 //! ```
 //!
 //! Segments start at 0, in strictly increasing order; each lasts until the next one starts. Mode names
-//! are those of [`CommandMode::name`], in any ASCII case.
+//! are those of [`NamedMode::name`], in any ASCII case.
 
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::command_mode::CommandMode;
+use hover_core::command::NamedMode;
+
+use crate::command_mode::{mode_from_name, mode_names};
 
 /// Errors of a timeline file, each naming the file and, where it has one, the line and field.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -41,7 +43,7 @@ pub enum TimelineError {
 pub struct Segment {
     /// Seconds from the start of the run.
     pub start: f64,
-    pub mode: CommandMode,
+    pub mode: NamedMode,
 }
 
 /// Mode switches in time order.
@@ -113,8 +115,8 @@ impl Timeline {
                 _ => {}
             }
             let name = s.mode.get_ref();
-            let mode = CommandMode::from_name(name).ok_or_else(|| {
-                let known: Vec<&str> = CommandMode::ALL.iter().map(|m| m.name()).collect();
+            let mode = mode_from_name(name).ok_or_else(|| {
+                let known = mode_names();
                 invalid(
                     s.mode.span(),
                     format!("segment[{i}].mode"),
@@ -162,7 +164,7 @@ impl Timeline {
 
     /// The mode at `t` seconds: the last segment started at or before `t` (the first one for t < 0 or
     /// NaN); `None` at or after `end`.
-    pub fn mode_at(&self, t: f64) -> Option<CommandMode> {
+    pub fn mode_at(&self, t: f64) -> Option<NamedMode> {
         if self.end.is_some_and(|end| t >= end) {
             return None;
         }

@@ -5,8 +5,9 @@ mod common;
 
 use std::convert::Infallible;
 
+use hover_core::command::NamedMode;
 use hover_core::robot::RobotModel;
-use hover_deploy::command_mode::{CommandMode, ModeMasks};
+use hover_deploy::command_mode::ModeMasks;
 use hover_deploy::command_source::{
     CommandBuffer, CommandElement, CommandError, CommandLayout, CommandSource, ElementSample,
 };
@@ -40,20 +41,20 @@ impl CommandSource for Headset {
 #[test]
 fn a_lost_hand_is_masked_after_the_timeout_and_reads_as_zero() {
     let model = RobotModel::h1();
-    let layout = common::hover_like_layout(&model);
+    let layout = common::hover_layout(&model);
     assert_eq!(layout.len(), 49);
     assert_eq!(layout.width(), 23 * 3 + 19 + 7);
-    let masks = ModeMasks::from_fn(layout.len(), |m| common::mask_by_name(&model, &layout, m)).unwrap();
-    let left = layout.index_of("keypoint.left_hand_keypoint").unwrap();
-    let right = layout.index_of("keypoint.right_hand_keypoint").unwrap();
-    let head = layout.index_of("keypoint.head_keypoint").unwrap();
+    let masks = ModeMasks::for_layout(&common::core_layout(&model)).unwrap();
+    let left = layout.index_of("left_hand_keypoint").unwrap();
+    let right = layout.index_of("right_hand_keypoint").unwrap();
+    let head = layout.index_of("head_keypoint").unwrap();
     let mut headset = Headset {
         elements: vec![head, left, right],
         lost: vec![],
         last_seen: vec![0.0; 3],
     };
     let mut buffer = CommandBuffer::new(layout.clone(), 0.11).unwrap();
-    let wanted = masks.mask(CommandMode::OmniH2O);
+    let wanted = masks.mask(NamedMode::OmniH2o);
     let mut samples = Vec::new();
     let mut step = |buffer: &mut CommandBuffer, headset: &mut Headset, now: f64| {
         samples.clear();
@@ -91,8 +92,8 @@ fn a_lost_hand_is_masked_after_the_timeout_and_reads_as_zero() {
 #[test]
 fn an_element_the_mode_does_not_want_stays_masked_even_when_fresh() {
     let model = RobotModel::h1();
-    let layout = common::hover_like_layout(&model);
-    let masks = ModeMasks::from_fn(layout.len(), |m| common::mask_by_name(&model, &layout, m)).unwrap();
+    let layout = common::hover_layout(&model);
+    let masks = ModeMasks::for_layout(&common::core_layout(&model)).unwrap();
     let mut buffer = CommandBuffer::new(layout.clone(), 0.1).unwrap();
     for element in 0..layout.len() {
         let width = layout.elements()[element].width;
@@ -105,27 +106,27 @@ fn an_element_the_mode_does_not_want_stays_masked_even_when_fresh() {
             .unwrap();
     }
     let expected_counts = [
-        (CommandMode::Full, 49),
-        (CommandMode::HumanPlus, 26),
-        (CommandMode::ExBody, 16),
-        (CommandMode::H2O, 8),
-        (CommandMode::OmniH2O, 3),
-        (CommandMode::TwoHands, 2),
-        (CommandMode::LeftHand, 1),
-        (CommandMode::Head, 1),
+        (NamedMode::Full, 49),
+        (NamedMode::HumanPlus, 26),
+        (NamedMode::ExBody, 16),
+        (NamedMode::H2o, 12),
+        (NamedMode::OmniH2o, 3),
+        (NamedMode::TwoHands, 2),
+        (NamedMode::LeftHand, 1),
+        (NamedMode::Head, 1),
     ];
     for (mode, count) in expected_counts {
         let command = buffer.masked_command(2.05, masks.mask(mode));
-        assert_eq!(command.mask, masks.mask(mode), "{mode}");
-        assert_eq!(command.mask.iter().filter(|&&b| b).count(), count, "{mode}");
+        assert_eq!(command.mask, masks.mask(mode), "{mode:?}");
+        assert_eq!(command.mask.iter().filter(|&&b| b).count(), count, "{mode:?}");
         let nonzero = command.values.iter().filter(|&&v| v != 0.0).count();
         let wanted_width: usize = (0..layout.len())
             .filter(|&i| command.mask[i])
             .map(|i| layout.elements()[i].width)
             .sum();
-        assert_eq!(nonzero, wanted_width, "{mode}: values outside the mask must be zero");
+        assert_eq!(nonzero, wanted_width, "{mode:?}: values outside the mask must be zero");
     }
-    let none = buffer.masked_command(9.0, masks.mask(CommandMode::Full));
+    let none = buffer.masked_command(9.0, masks.mask(NamedMode::Full));
     assert!(none.mask.iter().all(|&b| !b));
     assert_eq!(none.newest_update, None);
 }
@@ -191,7 +192,16 @@ fn layouts_reject_duplicates_and_empty_elements() {
 }
 
 #[test]
-fn mode_masks_must_fit_the_layout() {
-    assert!(ModeMasks::from_fn(49, |_| vec![true; 48]).is_err());
-    assert!(ModeMasks::from_fn(2, |_| vec![false; 2]).is_err());
+fn mode_masks_are_cores_mode_masks_over_the_same_elements() {
+    let model = RobotModel::h1();
+    let core = common::core_layout(&model);
+    let runtime = common::hover_layout(&model);
+    let names: Vec<&str> = runtime.names().collect();
+    let core_names: Vec<&str> = core.elements.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, core_names);
+    let masks = ModeMasks::for_layout(&core).unwrap();
+    for mode in NamedMode::ALL {
+        let expected: Vec<bool> = mode.mask(&core).unwrap().bits().collect();
+        assert_eq!(masks.mask(mode), expected, "{mode:?}");
+    }
 }

@@ -5,11 +5,11 @@
 use std::collections::HashMap;
 use std::io::Cursor;
 
+use hover_core::command::NamedMode;
 use hover_core::kinematics;
 use hover_core::math::{quat_from_rpy, DQuat, DVec3, Pose};
 use hover_core::robot::{RobotModel, Shape};
 use hover_core::state::RobotState;
-use hover_deploy::command_mode::CommandMode;
 use hover_deploy::mcap_recorder::{
     McapRecorder, RecorderError, RecorderOptions, TOPIC_COMMAND_MASK, TOPIC_JOINT_STATES, TOPIC_REFERENCE_SCENE,
     TOPIC_ROBOT_SCENE, TOPIC_TRANSFORMS,
@@ -61,7 +61,7 @@ fn recording(model: &RobotModel) -> Vec<u8> {
         recorder.record_reference(t, &keypoints, Some(&constrained)).unwrap();
         if k % 5 == 0 {
             recorder
-                .record_mask(t, Some(CommandMode::TwoHands), &mask_bits(k))
+                .record_mask(t, Some(NamedMode::TwoHands), &mask_bits(k))
                 .unwrap();
         }
     }

@@ -1,7 +1,7 @@
 //! Scripted mode timelines: parsed from TOML, validated (known modes, start at 0, strictly increasing
 //! times), errors naming the file, line and field.
 
-use hover_deploy::command_mode::CommandMode;
+use hover_core::command::NamedMode;
 use hover_deploy::timeline::{Timeline, TimelineError};
 
 const SCRIPT: &str = r#"
@@ -26,13 +26,13 @@ fn a_script_gives_the_mode_at_each_time() {
     assert_eq!(timeline.segments().len(), 3);
     assert_eq!(timeline.end(), Some(12.0));
     let at = |t| timeline.mode_at(t);
-    assert_eq!(at(0.0), Some(CommandMode::HumanPlus));
-    assert_eq!(at(3.999), Some(CommandMode::HumanPlus));
-    assert_eq!(at(4.0), Some(CommandMode::LeftHand));
-    assert_eq!(at(8.5), Some(CommandMode::OmniH2O));
-    assert_eq!(at(11.99), Some(CommandMode::OmniH2O));
+    assert_eq!(at(0.0), Some(NamedMode::HumanPlus));
+    assert_eq!(at(3.999), Some(NamedMode::HumanPlus));
+    assert_eq!(at(4.0), Some(NamedMode::LeftHand));
+    assert_eq!(at(8.5), Some(NamedMode::OmniH2o));
+    assert_eq!(at(11.99), Some(NamedMode::OmniH2o));
     assert_eq!(at(12.0), None);
-    assert_eq!(at(-1.0), Some(CommandMode::HumanPlus));
+    assert_eq!(at(-1.0), Some(NamedMode::HumanPlus));
 }
 
 #[test]
@@ -131,7 +131,7 @@ fn a_timeline_file_is_read_and_a_missing_one_is_named() {
     std::fs::write(&path, SCRIPT).unwrap();
     let timeline = Timeline::from_file(&path).unwrap();
     std::fs::remove_file(&path).unwrap();
-    assert_eq!(timeline.mode_at(9.0), Some(CommandMode::OmniH2O));
+    assert_eq!(timeline.mode_at(9.0), Some(NamedMode::OmniH2o));
     let err = Timeline::from_file(&path).unwrap_err().to_string();
     assert!(
         err.contains(&path.display().to_string()) && err.contains("cannot read"),
