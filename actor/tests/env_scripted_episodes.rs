@@ -80,3 +80,30 @@ fn scripted_starts_reject_bad_indices_times_and_masks() {
     let short = hover_core::command::CommandMask::all(3);
     assert!(message(env.switch_mask(0, short).unwrap_err()).contains("mask"));
 }
+
+#[test]
+fn step_active_leaves_inactive_environments_untouched() {
+    let mut env = small_env(2, 8);
+    let actions = vec![0.1; 2 * env.num_actions()];
+    let frozen = env.robot_state(1).clone();
+    let start = env.robot_state(0).clone();
+    let frozen_student = env.buffers().student[env.student_layout().student.len()..].to_vec();
+    for _ in 0..5 {
+        let b = env.step_active(&actions, &[true, false]).unwrap();
+        assert!(
+            b.finished.iter().all(|(i, _)| *i == 0),
+            "an inactive environment reported an end"
+        );
+    }
+    assert_eq!(env.robot_state(1), &frozen);
+    assert_eq!(
+        &env.buffers().student[env.student_layout().student.len()..],
+        &frozen_student[..]
+    );
+    assert_ne!(env.robot_state(0), &start, "the active one moved on");
+    assert!(env
+        .step_active(&actions, &[true])
+        .unwrap_err()
+        .to_string()
+        .contains("active"));
+}

@@ -231,6 +231,23 @@ impl VecEnv {
 
     /// One policy step of every environment; `actions` is `[num_envs, num_actions]`.
     pub fn step(&mut self, actions: &[f32]) -> Result<&StepBuffers, EnvError> {
+        self.step_where(actions, None)
+    }
+
+    /// One policy step of the environments whose `active` flag is set; the others stay as they are,
+    /// keep their last observations and report no episode end. Evaluation uses it to spend no time on
+    /// plays that are over.
+    pub fn step_active(&mut self, actions: &[f32], active: &[bool]) -> Result<&StepBuffers, EnvError> {
+        if active.len() != self.slots.len() {
+            return Err(EnvError::Config {
+                field: "active",
+                message: format!("{} flags for {} environments", active.len(), self.slots.len()),
+            });
+        }
+        self.step_where(actions, Some(active))
+    }
+
+    fn step_where(&mut self, actions: &[f32], active: Option<&[bool]>) -> Result<&StepBuffers, EnvError> {
         let na = self.num_actions();
         let expected = self.slots.len() * na;
         if actions.len() != expected {
@@ -245,8 +262,16 @@ impl VecEnv {
         let shared = &self.shared;
         self.slots
             .par_iter_mut()
+            .enumerate()
             .zip(actions.par_chunks(na))
-            .try_for_each(|(slot, action)| slot.step(shared, action, penalty_scale))?;
+            .try_for_each(|((i, slot), action)| {
+                if active.is_none_or(|a| a[i]) {
+                    slot.step(shared, action, penalty_scale)
+                } else {
+                    slot.output.finished = None;
+                    Ok(())
+                }
+            })?;
         self.steps += 1;
         self.gather();
         let lengths: Vec<u32> = self.buffers.finished.iter().map(|(_, s)| s.length).collect();

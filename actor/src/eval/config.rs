@@ -53,6 +53,8 @@ pub struct EvalConfig {
     pub switches: Vec<SwitchScript>,
     /// Length of the windows before and after a switch that are measured (seconds).
     pub switch_window_s: f64,
+    /// At most this many plays run at once (one environment each); more run in successive batches.
+    pub max_envs: usize,
 }
 
 impl Default for EvalConfig {
@@ -77,6 +79,7 @@ impl Default for EvalConfig {
                 },
             ],
             switch_window_s: 1.0,
+            max_envs: 512,
         }
     }
 }
@@ -86,6 +89,9 @@ impl EvalConfig {
         let bad = |field, message: String| Err(EvalError::Config { field, message });
         if self.seeds.is_empty() {
             return bad("seeds", "needs at least one seed".into());
+        }
+        if self.max_envs == 0 {
+            return bad("max_envs", "must be at least 1".into());
         }
         if let Some(s) = self.max_clip_seconds {
             if !(s.is_finite() && s > 0.0) {

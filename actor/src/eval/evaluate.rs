@@ -108,9 +108,13 @@ pub fn evaluate(
     let mut per_target: Vec<Vec<SeedEvaluation>> = vec![Vec::new(); targets.len()];
     let mut per_switch: Vec<Vec<Vec<Played>>> = (0..switches.len()).map(|_| Vec::new()).collect();
     for &seed in &config.seeds {
-        let env_config = eval_env_config(config, seed, plays.len(), input, longest_s);
-        let mut env = VecEnv::new(model, &env_config, motions.clone())?;
-        let mut played = play_all(&mut env, policy, input, &plays)?.into_iter();
+        let mut played = Vec::with_capacity(plays.len());
+        for batch in plays.chunks(config.max_envs) {
+            let env_config = eval_env_config(config, seed, batch.len(), input, longest_s);
+            let mut env = VecEnv::new(model, &env_config, motions.clone())?;
+            played.extend(play_all(&mut env, policy, input, batch)?);
+        }
+        let mut played = played.into_iter();
         for (t, target) in targets.iter().enumerate() {
             let mode_played: Vec<Played> = played.by_ref().take(clips).collect();
             per_target[t].push(seed_evaluation(seed, target, &mode_played, &motions, model));
@@ -135,11 +139,13 @@ pub fn evaluate(
         })
         .collect();
     let window = ((config.switch_window_s / control_dt).round() as usize).max(1);
-    let selection = selection(model, (0..model.num_keypoints()).collect());
+    let all_keypoints = selection(model, (0..model.num_keypoints()).collect());
+    // The switch plays follow the mode plays, one block of `clips` per script.
+    let switch_plays = plays[targets.len() * clips..].chunks(clips);
     let switches = switches
         .iter()
         .zip(&per_switch)
-        .zip(&plays[targets.len() * clips..].chunks(clips).collect::<Vec<_>>())
+        .zip(switch_plays)
         .map(|((script, runs), script_plays)| {
             switch_evaluation(
                 script,
@@ -148,7 +154,7 @@ pub fn evaluate(
                 script_plays,
                 window,
                 config.switch_window_s,
-                &selection,
+                &all_keypoints,
             )
         })
         .collect();

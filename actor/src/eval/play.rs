@@ -71,7 +71,8 @@ pub(crate) fn play_all(
             PolicyInput::Student => &env.buffers().student,
         };
         policy.forward_into(observations, env.num_envs(), &mut actions, &mut scratch)?;
-        let out = env.step(&actions)?;
+        let active: Vec<bool> = played.iter().map(|p| p.end == EndReason::Running).collect();
+        let out = env.step_active(&actions, &active)?;
         step += 1;
         for (i, stats) in &out.finished {
             let p = &mut played[*i];

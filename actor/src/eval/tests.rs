@@ -106,6 +106,25 @@ fn evaluation_is_deterministic_and_round_trips_through_json() {
 }
 
 #[test]
+fn plays_run_in_batches_give_the_same_results_without_randomisation() {
+    let model = RobotModel::h1();
+    let policy = random_policy(student_width(&model), 6);
+    let config = short_config(vec![NamedMode::TwoHands, NamedMode::HumanPlus], vec![0]);
+    let at_once = evaluate("p", &policy, &model, two_clips(), &config).unwrap();
+    let batched = evaluate("p", &policy, &model, two_clips(), &EvalConfig { max_envs: 3, ..config }).unwrap();
+    // The f32 policy's rounding depends on the batch it runs in (matrix-vector below 5 rows, GEMM
+    // above), so batches agree to rounding rather than bit for bit.
+    for (a, b) in at_once.modes.iter().zip(&batched.modes) {
+        let (a, b) = (&a.summary.mean.all, &b.summary.mean.all);
+        assert_eq!((a.episodes, a.frames, a.survival), (b.episodes, b.frames, b.survival));
+        for column in &METRIC_COLUMNS {
+            let (x, y) = ((column.get)(a), (column.get)(b));
+            assert!((x - y).abs() <= 1e-4 * x.abs().max(1e-3), "{}: {x} vs {y}", column.key);
+        }
+    }
+}
+
+#[test]
 fn a_teacher_policy_is_evaluated_once_as_the_oracle_on_all_keypoints() {
     let model = RobotModel::h1();
     let teacher = TeacherLayout::new(&model).unwrap().teacher.len();
