@@ -23,8 +23,12 @@ pub fn value(column: &MetricColumn, m: &TrackingMetrics) -> String {
     }
 }
 
-/// `value ±spread`, in bold when `best`.
+/// `value ±spread`, in bold when `best`; `–` where there is nothing to average (no episode, or no
+/// frame for a tracking error: e.g. the surviving episodes when none survived).
 pub fn cell(column: &MetricColumn, mean: &TrackingMetrics, spread: &TrackingMetrics, best: bool) -> String {
+    if is_empty(column, mean) {
+        return "–".into();
+    }
     let s = (column.get)(spread);
     let spread = if column.key == "survival" {
         format!("{:.3}", s * 100.0)
@@ -50,4 +54,13 @@ pub fn header_row(first: &str, columns: &[&MetricColumn]) -> String {
         names.join(" | "),
         "---|".repeat(columns.len())
     )
+}
+
+/// Whether `m` has nothing to average for `column` (no episode for survival, no frame for an error).
+pub fn is_empty(column: &MetricColumn, m: &TrackingMetrics) -> bool {
+    if column.key == "survival" {
+        m.episodes == 0
+    } else {
+        m.frames == 0
+    }
 }

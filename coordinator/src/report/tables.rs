@@ -8,7 +8,7 @@ use hover_actor::eval::{MetricColumn, METRIC_COLUMNS};
 use hover_core::metrics::TrackingMetrics;
 
 use super::comparison::{display_mode, Comparison, Row, View};
-use super::format::{cell, header_row};
+use super::format::{cell, header_row, is_empty};
 use crate::evaluation::Role;
 
 /// Modes of Table IV, reported on their tracked keypoints.
@@ -57,9 +57,15 @@ fn group_rows(
     rows: &[(String, &TrackingMetrics, &TrackingMetrics)],
     columns: &[&MetricColumn],
 ) -> Option<usize> {
+    // A cell with nothing to average ("–") takes no part in the comparison.
     let values: Vec<Vec<f64>> = rows
         .iter()
-        .map(|(_, mean, _)| columns.iter().map(|c| (c.get)(mean)).collect())
+        .map(|(_, mean, _)| {
+            columns
+                .iter()
+                .map(|c| if is_empty(c, mean) { f64::NAN } else { (c.get)(mean) })
+                .collect()
+        })
         .collect();
     let marks = best_marks(&values, columns);
     for ((method, mean, spread), marks) in rows.iter().zip(&marks) {

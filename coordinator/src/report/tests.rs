@@ -106,6 +106,28 @@ fn markdown_has_every_mode_row_and_bold_marks_the_best() {
 }
 
 #[test]
+fn a_view_without_frames_reads_as_a_dash_not_a_zero_error() {
+    let mut c = comparison();
+    let fell = |m: &mut TrackingMetrics| {
+        *m = TrackingMetrics {
+            episodes: 0,
+            ..TrackingMetrics::default()
+        }
+    };
+    for mode in &mut c.generalist.results.modes {
+        fell(&mut mode.summary.mean.surviving);
+    }
+    c.view = View::Surviving;
+    let md = report_markdown(&c, &[]);
+    assert!(md.contains("| HOVER (Ours) | – | – | – |"), "{md}");
+    // The empty generalist takes no part: the specialist (errors 2×) beats multi-mode RL (3×).
+    assert!(
+        md.contains("| ExBody (Specialist) | **50.0% ±100.000** | **200 ±1.000** |"),
+        "{md}"
+    );
+}
+
+#[test]
 fn csv_has_a_line_per_row_and_view() {
     let csv = report_csv(&comparison());
     let lines: Vec<&str> = csv.lines().collect();
