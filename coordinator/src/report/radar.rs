@@ -187,8 +187,11 @@ fn radar(title: &str, axes: &[Axis], series: &[Series<'_>], modes: &[&str]) -> R
         }
         for (a, axis) in axes.iter().enumerate() {
             canvas.line((cx, cy), point(a, radius), 1.0, GRID);
-            let (lx, ly) = point(a, radius + 22.0);
-            canvas.text_centered(lx, ly - 4.0, axis.label, 1, INK);
+            // A label on a horizontal axis sits above its end, clear of the web and of the next panel.
+            let (lx, ly) = point(a, radius + 18.0);
+            let horizontal = (ly - cy).abs() < 1.0;
+            let (lx, ly) = if horizontal { point(a, radius) } else { (lx, ly) };
+            canvas.text_centered(lx, ly - if horizontal { 16.0 } else { 4.0 }, axis.label, 1, INK);
         }
         for s in series {
             let Some(metrics) = s.per_mode[panel] else {
