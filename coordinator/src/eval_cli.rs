@@ -1,19 +1,17 @@
 //! `hover eval` and `hover report`.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, PolicyInput};
 use hover_coordinator::evaluation::{
-    find_run_config, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, MotionsSpec, Role, RunEnvironment,
+    find_run_config, motion_source_from_arg, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role, RunEnvironment,
     EVAL_JSON, EVAL_MARKDOWN,
 };
 use hover_coordinator::report::{write_report, Comparison, View};
 use hover_core::command::NamedMode;
-use hover_core::motion::{self, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
 
@@ -85,14 +83,6 @@ fn parse_modes(text: &str) -> Result<Vec<NamedMode>> {
         .collect()
 }
 
-fn load_motions(spec: &MotionsSpec, model: &RobotModel) -> Result<Arc<MotionLibrary>> {
-    Ok(Arc::new(match spec {
-        MotionsSpec::Builtin => motion::builtin::library(),
-        MotionsSpec::File { path } => motion::read_library(path, model)
-            .with_context(|| format!("reading the motion library {}", path.display()))?,
-    }))
-}
-
 pub fn run_eval(args: &EvalArgs) -> Result<()> {
     let model = RobotModel::h1();
     let policy_path = resolve_policy(&args.checkpoint)?;
@@ -101,8 +91,10 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         Some(path) => RunEnvironment::read(path)?,
         None => RunEnvironment::defaults(),
     };
-    let motions_spec = args.motions.as_deref().map_or(run.motions.clone(), MotionsSpec::parse);
-    let motions = load_motions(&motions_spec, &model)?;
+    let motion_source = args.motions.as_deref().map_or(run.motions.clone(), motion_source_from_arg);
+    let motions = motion_source
+        .load(&model)
+        .with_context(|| format!("loading the motions {motion_source:?}"))?;
     let bytes = std::fs::read(&policy_path).with_context(|| format!("reading {}", policy_path.display()))?;
     let policy = MlpPolicy::from_safetensors(&bytes).with_context(|| format!("loading {}", policy_path.display()))?;
     if args.seeds == 0 {

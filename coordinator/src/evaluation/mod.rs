@@ -6,7 +6,7 @@ mod run_config;
 mod summary;
 
 pub use files::{read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role, EVAL_JSON, EVAL_MARKDOWN};
-pub use run_config::{find_run_config, MotionsSpec, RunEnvironment};
+pub use run_config::{find_run_config, motion_source_from_arg, RunEnvironment};
 pub use summary::eval_markdown;
 
 use std::path::PathBuf;

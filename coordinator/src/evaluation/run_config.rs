@@ -5,26 +5,18 @@
 use std::path::{Path, PathBuf};
 
 use hover_actor::env::EnvConfig;
-use serde::Deserialize;
+use hover_core::motion::MotionSource;
 
 use super::EvalFileError;
 
-/// Where the evaluation motions come from.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(tag = "source", rename_all = "snake_case")]
-pub enum MotionsSpec {
-    Builtin,
-    File { path: PathBuf },
-}
-
-impl MotionsSpec {
-    /// `builtin` or a library file path.
-    pub fn parse(text: &str) -> MotionsSpec {
-        if text == "builtin" {
-            MotionsSpec::Builtin
-        } else {
-            MotionsSpec::File { path: text.into() }
-        }
+/// `builtin` or a library file path, as `--motions` takes it (every clip of it).
+pub fn motion_source_from_arg(text: &str) -> MotionSource {
+    match text {
+        "builtin" => MotionSource::default(),
+        path => MotionSource::File {
+            path: PathBuf::from(path),
+            include: Vec::new(),
+        },
     }
 }
 
@@ -32,7 +24,7 @@ impl MotionsSpec {
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunEnvironment {
     pub env: EnvConfig,
-    pub motions: MotionsSpec,
+    pub motions: MotionSource,
 }
 
 impl RunEnvironment {
@@ -40,7 +32,7 @@ impl RunEnvironment {
     pub fn defaults() -> RunEnvironment {
         RunEnvironment {
             env: EnvConfig::default(),
-            motions: MotionsSpec::Builtin,
+            motions: MotionSource::default(),
         }
     }
 
@@ -65,7 +57,7 @@ impl RunEnvironment {
             Some(value) => value
                 .try_into()
                 .map_err(|e: toml::de::Error| format(format!("motions: {e}")))?,
-            None => MotionsSpec::Builtin,
+            None => MotionSource::default(),
         };
         Ok(RunEnvironment { env, motions })
     }
