@@ -373,8 +373,9 @@ impl Runtime {
             }
             let evaluated = evaluation.as_deref_mut().map(|player| player.frame_at(now).clone());
             if let Some(reference) = &evaluated {
+                // Every segment is reported; frames after a fall do not count.
+                let segment = self.segment_for(&mut segments, timeline, now, end);
                 if fell_at.is_none() {
-                    let segment = self.segment_for(&mut segments, timeline, now, end);
                     segment.frames.push(self.tracked_frame(&sample.state, reference));
                 }
             }

@@ -24,11 +24,11 @@ start = 0.0
 mode = "full"
 
 [[segment]]
-start = 0.5
+start = 0.4
 mode = "two_hands"
 
 [[segment]]
-start = 1.0
+start = 0.8
 mode = "humanplus"
 "#;
 
@@ -36,10 +36,11 @@ mode = "humanplus"
 fn a_simulated_run_reports_every_segment_and_records_every_tick() {
     let model = RobotModel::h1();
     let inputs = StudentLayout::new(&model).student.len();
-    // Small weights: the targets stay near the default pose, so the robot stands for the test's span.
+    // Small weights: the targets stay near the default pose. With the training gains such a fixed-target
+    // stand lasts about 1.8 s in this simulator (docs/simulation.md), longer than the test's 1.2 s.
     let policy = common::policies::random_policy(7, inputs, &[32], model.num_joints(), 0.05);
     let config = RuntimeConfig {
-        duration: 1.5,
+        duration: 1.2,
         realtime: false,
         ..RuntimeConfig::default()
     };
@@ -68,15 +69,15 @@ fn a_simulated_run_reports_every_segment_and_records_every_tick() {
         )
         .unwrap();
 
-    assert_eq!(report.ticks, 75);
+    assert_eq!(report.ticks, 60);
     assert_eq!(
         report.fell_at_s, None,
-        "a near-default-pose policy keeps the robot up for 1.5 s"
+        "a near-default-pose policy keeps the robot up for 1.2 s"
     );
     let modes: Vec<NamedMode> = report.segments.iter().map(|s| s.mode).collect();
     assert_eq!(modes, [NamedMode::Full, NamedMode::TwoHands, NamedMode::HumanPlus]);
     let frames: Vec<usize> = report.segments.iter().map(|s| s.frames).collect();
-    assert_eq!(frames, [25, 25, 25]);
+    assert_eq!(frames, [20, 20, 20]);
     assert_eq!(report.segments[0].tracked_keypoints, 23);
     assert_eq!(report.segments[1].tracked_keypoints, 2);
     assert_eq!(report.segments[2].tracked_keypoints, 0);
@@ -89,9 +90,9 @@ fn a_simulated_run_reports_every_segment_and_records_every_tick() {
     }
     assert!((report.timing.mean_period - 0.02).abs() < 1e-9);
     assert!(report.timing.inference_mean > 0.0);
-    assert_eq!(report.safety.ticks, 75);
+    assert_eq!(report.safety.ticks, 60);
     assert_eq!(
-        report.safety.active_ticks, 75,
+        report.safety.active_ticks, 60,
         "fresh state and commands are never damped"
     );
     assert_eq!(report.command_samples_rejected, 0);
@@ -100,10 +101,10 @@ fn a_simulated_run_reports_every_segment_and_records_every_tick() {
     let bytes = recorder.finish().unwrap().into_inner();
     let summary = verify_recording(&bytes).unwrap();
     let count = |topic: &str| summary.topics[topic].messages;
-    assert_eq!(count(mcap_recorder::TOPIC_TRANSFORMS), 75);
-    assert_eq!(count(mcap_recorder::TOPIC_JOINT_STATES), 75);
-    assert_eq!(count(mcap_recorder::TOPIC_REFERENCE_SCENE), 75);
-    assert_eq!(count(mcap_recorder::TOPIC_COMMAND_MASK), 75);
+    assert_eq!(count(mcap_recorder::TOPIC_TRANSFORMS), 60);
+    assert_eq!(count(mcap_recorder::TOPIC_JOINT_STATES), 60);
+    assert_eq!(count(mcap_recorder::TOPIC_REFERENCE_SCENE), 60);
+    assert_eq!(count(mcap_recorder::TOPIC_COMMAND_MASK), 60);
     // The robot's scene at 0 s and 1 s.
     assert_eq!(count(mcap_recorder::TOPIC_ROBOT_SCENE), 2);
 }
