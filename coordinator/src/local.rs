@@ -40,7 +40,11 @@ fn sibling(name: &str) -> Result<PathBuf> {
         bail!(
             "{name} not found next to {} (build it: cargo build -p {})",
             exe.display(),
-            if name == "hover-learner" { "hover-train" } else { "hover-actor" }
+            if name == "hover-learner" {
+                "hover-train"
+            } else {
+                "hover-actor"
+            }
         );
     }
     Ok(path)
@@ -92,7 +96,9 @@ impl Role {
 
     /// Restarts a child that crashed; remembers one that finished cleanly.
     fn supervise(&mut self) -> Result<()> {
-        let Some(child) = self.child.as_mut() else { return Ok(()) };
+        let Some(child) = self.child.as_mut() else {
+            return Ok(());
+        };
         if let Some(status) = child.try_wait()? {
             self.child = None;
             if status.success() {
@@ -102,10 +108,10 @@ impl Role {
                 println!(
                     "{}",
                     format!(
-                    "{} exited ({status}); restarting (restart {}), log: {}",
-                    self.name,
-                    self.restarts,
-                    self.log.display()
+                        "{} exited ({status}); restarting (restart {}), log: {}",
+                        self.name,
+                        self.restarts,
+                        self.log.display()
                     )
                 );
                 self.start()?;

@@ -28,7 +28,9 @@ fn main() -> Result<()> {
             PhaseAction::Resume(r) => remote::phase(&r, PhaseControl::Resume),
         },
         Command::Checkpoints(CheckpointsCommand::List(r)) => remote::list(&r),
-        Command::Checkpoints(CheckpointsCommand::Pull { remote, id, out }) => remote::pull(&remote, id.as_deref(), &out),
+        Command::Checkpoints(CheckpointsCommand::Pull { remote, id, out }) => {
+            remote::pull(&remote, id.as_deref(), &out)
+        }
     }
 }
 

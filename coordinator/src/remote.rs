@@ -10,8 +10,8 @@ use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::{reassemble, unpack_checkpoint_files};
 use hover_proto::transport::{self, AuthChannel};
 use hover_proto::{
-    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role,
-    RunStatus, StatusReply, StatusRequest,
+    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role, RunStatus,
+    StatusReply, StatusRequest,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -128,12 +128,19 @@ impl RunProgress {
             .and_then(|p| p.stats.clone())
             .unwrap_or_default();
         let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
-        let alive = reply.participants.iter().filter(|p| p.role() == Role::Actor && p.alive).count();
+        let alive = reply
+            .participants
+            .iter()
+            .filter(|p| p.role() == Role::Actor && p.alive)
+            .count();
         let bar = self.bar.as_ref().expect("set above");
         bar.set_position(phase.iteration);
         bar.set_message(format!(
             "{} | fps {:.0} | reward {:.3} | actors {alive} | lag {:.2}",
-            run.status().as_str_name().trim_start_matches("RUN_STATUS_").to_lowercase(),
+            run.status()
+                .as_str_name()
+                .trim_start_matches("RUN_STATUS_")
+                .to_lowercase(),
             gauge("fps"),
             gauge("mean_reward"),
             gauge("policy_lag"),
@@ -195,7 +202,10 @@ pub fn list(args: &RemoteArgs) -> Result<()> {
             .await
             .map_err(|s| rpc_error("ListCheckpoints", s))?
             .into_inner();
-        println!("{:<40} {:<12} {:>9} {:>12} {:>9}  sha256", "id", "phase", "iteration", "bytes", "phase end");
+        println!(
+            "{:<40} {:<12} {:>9} {:>12} {:>9}  sha256",
+            "id", "phase", "iteration", "bytes", "phase end"
+        );
         for c in &reply.checkpoints {
             let latest = if c.id == reply.latest_id { " (latest)" } else { "" };
             println!(

@@ -51,13 +51,20 @@ hidden = [32]
 /// A run long enough to kill a role in the middle of the oracle phase: checkpoints every 2 iterations.
 pub fn longer_config(oracle_iterations: u64) -> String {
     TINY_CONFIG
-        .replace("oracle_iterations = 3", &format!("oracle_iterations = {oracle_iterations}"))
+        .replace(
+            "oracle_iterations = 3",
+            &format!("oracle_iterations = {oracle_iterations}"),
+        )
         .replace("checkpoint_interval = 1", "checkpoint_interval = 2")
 }
 
 /// The iteration of the current phase.
 pub fn iteration(reply: &StatusReply) -> u64 {
-    reply.run.as_ref().and_then(|r| r.phase.as_ref()).map_or(0, |p| p.iteration)
+    reply
+        .run
+        .as_ref()
+        .and_then(|r| r.phase.as_ref())
+        .map_or(0, |p| p.iteration)
 }
 
 /// `target/<profile>/<name>`, next to this test's executable (`target/<profile>/deps/…`).
@@ -251,7 +258,10 @@ impl LocalRun {
 
 /// The coordinator's status, or `None` while it cannot be reached.
 pub fn status(address: &str) -> Option<StatusReply> {
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().ok()?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .ok()?;
     runtime.block_on(async {
         let channel = transport::connect(address, None, Duration::from_secs(2)).await.ok()?;
         let mut client =

@@ -20,7 +20,9 @@ fn killed_actor_restarts_and_rejoins_while_the_run_goes_on() {
 
     first.kill9();
     let killed_at = iteration(&hover_tests::status(&address).expect("status"));
-    let went_on = wait_for(&address, timeout, |s| iteration(s) >= killed_at + 2 || phase_name(s) != "oracle");
+    let went_on = wait_for(&address, timeout, |s| {
+        iteration(s) >= killed_at + 2 || phase_name(s) != "oracle"
+    });
     went_on.unwrap_or_else(|| panic!("the run stopped with one actor killed{}", run.logs_text()));
 
     let _restarted = run.actor(0);
@@ -34,7 +36,10 @@ fn killed_actor_restarts_and_rejoins_while_the_run_goes_on() {
     });
     rejoined.unwrap_or_else(|| panic!("the restarted actor did not rejoin{}", run.logs_text()));
     let actors = rejoined_count(&address);
-    assert_eq!(actors, 2, "the restarted actor keeps its registration (same instance id)");
+    assert_eq!(
+        actors, 2,
+        "the restarted actor keeps its registration (same instance id)"
+    );
 
     let done = wait_for(&address, Duration::from_secs(120), |s| {
         matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)

@@ -13,7 +13,9 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     let _learner = run.learner();
     let _actor = run.actor(0);
     let address = run.address();
-    let before = wait_for(&address, Duration::from_secs(60), |s| phase_name(s) == "oracle" && iteration(s) >= 2);
+    let before = wait_for(&address, Duration::from_secs(60), |s| {
+        phase_name(s) == "oracle" && iteration(s) >= 2
+    });
     let before = before.unwrap_or_else(|| panic!("the oracle phase did not start{}", run.logs_text()));
     let run_before = before.run.clone().unwrap();
     coordinator.kill9();
@@ -34,6 +36,11 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     let done = wait_for(&address, Duration::from_secs(120), |s| {
         matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
     });
-    let done = done.unwrap_or_else(|| panic!("the run did not finish after the coordinator restart{}", run.logs_text()));
+    let done = done.unwrap_or_else(|| {
+        panic!(
+            "the run did not finish after the coordinator restart{}",
+            run.logs_text()
+        )
+    });
     assert_eq!(run_status(&done), RunStatus::Completed, "{}", run.logs_text());
 }

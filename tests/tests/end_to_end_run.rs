@@ -23,7 +23,11 @@ fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
 
     for process in [&mut learner, &mut actor] {
         let status = process.wait_exit(Duration::from_secs(15));
-        assert!(status.is_some_and(|s| s.success()), "{} did not exit cleanly: {status:?}{logs}", process.name);
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "{} did not exit cleanly: {status:?}{logs}",
+            process.name
+        );
     }
     coordinator.kill9();
 

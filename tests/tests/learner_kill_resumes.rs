@@ -15,7 +15,9 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
     let mut learner = run.learner();
     let _actor = run.actor(0);
     let address = run.address();
-    let reached = wait_for(&address, Duration::from_secs(60), |s| phase_name(s) == "oracle" && iteration(s) >= 3);
+    let reached = wait_for(&address, Duration::from_secs(60), |s| {
+        phase_name(s) == "oracle" && iteration(s) >= 3
+    });
     reached.unwrap_or_else(|| panic!("the oracle phase did not reach iteration 3{}", run.logs_text()));
     learner.kill9();
 
@@ -56,7 +58,11 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
     assert_eq!(iterations.iter().filter(|&&i| i == 1).count(), 1, "{csv}");
     let restart = iterations.windows(2).position(|w| w[1] <= w[0]);
     if let Some(at) = restart {
-        assert_eq!(iterations[at + 1], newest + 1, "the curve continues from the checkpoint: {csv}");
+        assert_eq!(
+            iterations[at + 1],
+            newest + 1,
+            "the curve continues from the checkpoint: {csv}"
+        );
     }
     assert_eq!(*iterations.last().unwrap(), 8, "{csv}");
 }

@@ -6,7 +6,10 @@ use hover_actor::role::{run_actor, ActorOptions};
 use hover_proto::limits::MessageLimits;
 
 #[derive(Parser)]
-#[command(version, about = "HOVER rollout actor: steps environments and streams trajectories to the learner")]
+#[command(
+    version,
+    about = "HOVER rollout actor: steps environments and streams trajectories to the learner"
+)]
 struct Cli {
     /// The coordinator, e.g. `http://127.0.0.1:50051`.
     #[arg(long, env = "HOVER_COORDINATOR")]

@@ -34,7 +34,11 @@ pub fn phase_observations(names: &[String]) -> Result<ObservationSet, ActorError
             "teacher" => set.teacher = true,
             "critic" => set.critic = true,
             "student" => set.student = true,
-            other => return Err(ActorError::Protocol(format!("phase requires unknown observation {other:?}"))),
+            other => {
+                return Err(ActorError::Protocol(format!(
+                    "phase requires unknown observation {other:?}"
+                )))
+            }
         }
     }
     Ok(set)

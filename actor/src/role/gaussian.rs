@@ -1,9 +1,9 @@
 //! Sampling from the oracle's diagonal Gaussian policy on the actor, with the log-probability the learner's
 //! PPO expects (`hover_learner::losses::gaussian_log_prob`, summed over action elements).
 
+use rand::Rng;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand::Rng;
 
 const HALF_LOG_TWO_PI: f32 = 0.918_938_5;
 

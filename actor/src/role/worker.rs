@@ -107,7 +107,12 @@ fn rpc(call: &'static str) -> impl FnOnce(tonic::Status) -> ActorError {
 /// One connection to the coordinator: register, heartbeat in the background, run phases.
 async fn session(options: &ActorOptions) -> Result<(), ActorError> {
     let auth = AttachBearer::new(&options.token).map_err(|e| ActorError::Refused(e.to_string()))?;
-    let channel = transport::connect(&options.coordinator, options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
+    let channel = transport::connect(
+        &options.coordinator,
+        options.tls.as_ref(),
+        transport::DEFAULT_CONNECT_TIMEOUT,
+    )
+    .await?;
     let mut coordinator = transport::coordinator_client(channel, auth.clone(), options.limits);
     let config_text = coordinator
         .get_run_config(RunConfigRequest {})
@@ -129,8 +134,13 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         })
         .await
         .map_err(|status| match status.code() {
-            tonic::Code::FailedPrecondition | tonic::Code::Unauthenticated => ActorError::Refused(status.message().into()),
-            _ => ActorError::Rpc { call: "Register", status },
+            tonic::Code::FailedPrecondition | tonic::Code::Unauthenticated => {
+                ActorError::Refused(status.message().into())
+            }
+            _ => ActorError::Rpc {
+                call: "Register",
+                status,
+            },
         })?
         .into_inner();
     let id = reply.assigned_id.clone();
@@ -262,7 +272,8 @@ struct HeldPolicy {
 impl PhaseRun<'_> {
     /// Rolls out until the run's epoch or status changes (Ok) or the learner fails (Err).
     async fn run(&self, learner: &str, run: &mut watch::Receiver<(RunState, String)>) -> Result<(), ActorError> {
-        let channel = transport::connect(learner, self.options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
+        let channel =
+            transport::connect(learner, self.options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
         let mut client = transport::learner_client(channel, self.auth.clone(), self.options.limits);
         let mut held = pull_policy(&mut client).await?;
         let mut env_config = self.config.env.clone();
@@ -381,8 +392,9 @@ async fn next_ack(acks: &mut tonic::Streaming<TrajectoryAck>) -> Result<Trajecto
 
 /// A per-actor seed offset, so that actors of one run do not repeat each other's episodes.
 fn seed_of(id: &str) -> u64 {
-    id.bytes()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+    id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
 }
 
 async fn pull_policy(client: &mut LearnerClient<AuthChannel>) -> Result<HeldPolicy, ActorError> {
@@ -453,7 +465,11 @@ fn roll_out(
     let mut env_seconds = 0.0;
     for _ in 0..steps {
         let observations = observations_of(env);
-        let policy_obs = &observations.iter().find(|(name, _)| name == input).expect("checked above").1;
+        let policy_obs = &observations
+            .iter()
+            .find(|(name, _)| name == input)
+            .expect("checked above")
+            .1;
         let means = held.policy.forward(policy_obs, n)?;
         let (actions, distribution) = match held.policy.log_std() {
             Some(log_std) => {

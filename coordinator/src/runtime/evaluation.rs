@@ -82,14 +82,28 @@ pub fn evaluate_student(
         }
     }
     // Episodes still running at the end count as survived so far.
-    episodes.extend(running.into_iter().filter(|f| f.len() > 1).map(|frames| EpisodeRecord {
-        frames,
-        survived: true,
-    }));
+    episodes.extend(
+        running
+            .into_iter()
+            .filter(|f| f.len() > 1)
+            .map(|frames| EpisodeRecord { frames, survived: true }),
+    );
     let selection = MetricSelection {
         keypoints: (0..model.keypoints.len()).collect(),
-        upper_joints: model.joints.iter().enumerate().filter(|(_, j)| !j.lower_body).map(|(i, _)| i).collect(),
-        lower_joints: model.joints.iter().enumerate().filter(|(_, j)| j.lower_body).map(|(i, _)| i).collect(),
+        upper_joints: model
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| !j.lower_body)
+            .map(|(i, _)| i)
+            .collect(),
+        lower_joints: model
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.lower_body)
+            .map(|(i, _)| i)
+            .collect(),
     };
     let records: Vec<&EpisodeRecord> = episodes.iter().collect();
     Ok(EvaluationReport {

@@ -20,7 +20,10 @@ pub enum RuntimeError {
     #[error("{file}: {message}")]
     Config { file: String, message: String },
     #[error("{path}: {source}")]
-    Io { path: std::path::PathBuf, source: std::io::Error },
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
     #[error("run state {path}: {message}")]
     State { path: std::path::PathBuf, message: String },
     #[error(transparent)]

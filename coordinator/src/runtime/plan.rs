@@ -45,7 +45,10 @@ impl RunPlan {
             message: e.to_string(),
         })?;
         let s = &view.schedule;
-        for (field, minutes) in [("oracle_minutes", s.oracle_minutes), ("distill_minutes", s.distill_minutes)] {
+        for (field, minutes) in [
+            ("oracle_minutes", s.oracle_minutes),
+            ("distill_minutes", s.distill_minutes),
+        ] {
             if !(minutes.is_finite() && minutes >= 0.0) {
                 return Err(RuntimeError::Config {
                     file: file.to_string(),
@@ -104,6 +107,9 @@ mod tests {
     #[test]
     fn a_bad_schedule_names_the_file_and_field() {
         let error = RunPlan::from_toml("[schedule]\noracle_minutes = -1.0\n", "bad.toml").unwrap_err();
-        assert!(error.to_string().contains("bad.toml") && error.to_string().contains("oracle_minutes"), "{error}");
+        assert!(
+            error.to_string().contains("bad.toml") && error.to_string().contains("oracle_minutes"),
+            "{error}"
+        );
     }
 }

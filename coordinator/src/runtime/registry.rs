@@ -23,7 +23,9 @@ pub struct Registry {
 }
 
 fn unix_ms() -> i64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_millis() as i64)
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
 }
 
 impl Registry {
@@ -135,7 +137,10 @@ mod tests {
         assert!(registry.heartbeat(&a, None));
         assert!(!registry.heartbeat("actor-99", None));
         registry.register(Role::Learner, "gpu", "http://l:1");
-        assert_eq!(registry.learner_address(Duration::from_secs(5)).as_deref(), Some("http://l:1"));
+        assert_eq!(
+            registry.learner_address(Duration::from_secs(5)).as_deref(),
+            Some("http://l:1")
+        );
         assert_eq!(registry.infos(Duration::from_secs(5)).len(), 3);
     }
 }

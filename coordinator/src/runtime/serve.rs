@@ -60,7 +60,10 @@ fn run_config_text(options: &ServeOptions) -> Result<(String, String), RuntimeEr
         None => String::new(),
     };
     crate::checkpoints::durable::replace_file(&options.run_dir, RUN_CONFIG_FILE, text.as_bytes())?;
-    let name = options.config.as_ref().map_or("<defaults>".into(), |p| p.display().to_string());
+    let name = options
+        .config
+        .as_ref()
+        .map_or("<defaults>".into(), |p| p.display().to_string());
     Ok((text, name))
 }
 
@@ -102,10 +105,12 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
         options.limits,
         options.heartbeat_interval,
     ));
-    let listener = tokio::net::TcpListener::bind(options.listen).await.map_err(|source| RuntimeError::Io {
-        path: PathBuf::from(options.listen.to_string()),
-        source,
-    })?;
+    let listener = tokio::net::TcpListener::bind(options.listen)
+        .await
+        .map_err(|source| RuntimeError::Io {
+            path: PathBuf::from(options.listen.to_string()),
+            source,
+        })?;
     let bound = listener.local_addr().map_err(io(Path::new("listener")))?;
     let auth = RequireBearer::new(&options.token).map_err(|e| RuntimeError::Serve(e.to_string()))?;
     let service = transport::coordinator_service(CoordinatorService { run: run.clone() }, auth, options.limits);

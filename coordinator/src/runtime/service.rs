@@ -154,7 +154,8 @@ impl Run {
         let mut changed = false;
         if running {
             inner.state.phase_running_s += elapsed;
-            if phase.minutes > 0.0 && inner.state.phase_running_s >= phase.minutes * 60.0 && !inner.state.end_requested {
+            if phase.minutes > 0.0 && inner.state.phase_running_s >= phase.minutes * 60.0 && !inner.state.end_requested
+            {
                 println!("coordinator: phase {} reached its time limit", phase.name);
                 inner.state.end_requested = true;
                 changed = true;
@@ -184,7 +185,10 @@ impl Run {
         let status = inner.state.status();
         match (action, status) {
             (_, RunStatus::Completed | RunStatus::Failed) => {
-                return Err(Status::failed_precondition(format!("the run is {}", status.as_str_name())))
+                return Err(Status::failed_precondition(format!(
+                    "the run is {}",
+                    status.as_str_name()
+                )))
             }
             (PhaseControl::Next, _) => inner.state.end_requested = true,
             (PhaseControl::Pause, _) => inner.state.set_status(RunStatus::Paused),
@@ -197,9 +201,17 @@ impl Run {
     }
 
     /// Stores a checkpoint; a phase-end checkpoint of the current phase moves the run on.
-    pub fn store_checkpoint(&self, meta: &CheckpointMeta, files: &[(String, Bytes)]) -> Result<CheckpointMeta, StoreError> {
+    pub fn store_checkpoint(
+        &self,
+        meta: &CheckpointMeta,
+        files: &[(String, Bytes)],
+    ) -> Result<CheckpointMeta, StoreError> {
         let request = CheckpointRequest {
-            run: if meta.run.is_empty() { self.plan.name.clone() } else { meta.run.clone() },
+            run: if meta.run.is_empty() {
+                self.plan.name.clone()
+            } else {
+                meta.run.clone()
+            },
             phase: meta.phase.clone(),
             iteration: meta.iteration,
             phase_end: meta.phase_end,
@@ -250,7 +262,9 @@ impl Coordinator for CoordinatorService {
         }
         check_env_spec(&self.run.expected_spec, request.env_spec.as_ref())?;
         if role == Role::Learner && request.advertise_address.is_empty() {
-            return Err(Status::invalid_argument("advertise_address: a learner must say where actors reach it"));
+            return Err(Status::invalid_argument(
+                "advertise_address: a learner must say where actors reach it",
+            ));
         }
         let run = &self.run;
         let (id, learner) = {
@@ -258,7 +272,10 @@ impl Coordinator for CoordinatorService {
             let id = inner
                 .registry
                 .register(role, &request.instance_id, &request.advertise_address);
-            (id, inner.registry.learner_address(run.alive_timeout()).unwrap_or_default())
+            (
+                id,
+                inner.registry.learner_address(run.alive_timeout()).unwrap_or_default(),
+            )
         };
         println!("coordinator: {} registered as {id}", request.instance_id);
         Ok(Response::new(RegisterReply {
@@ -276,7 +293,10 @@ impl Coordinator for CoordinatorService {
         let (known, learner) = {
             let mut inner = run.lock();
             let known = inner.registry.heartbeat(&request.assigned_id, request.stats);
-            (known, inner.registry.learner_address(run.alive_timeout()).unwrap_or_default())
+            (
+                known,
+                inner.registry.learner_address(run.alive_timeout()).unwrap_or_default(),
+            )
         };
         Ok(Response::new(HeartbeatReply {
             run: Some(run.run_state()),
@@ -284,7 +304,6 @@ impl Coordinator for CoordinatorService {
             learner_address: learner,
         }))
     }
-
 
     async fn watch_run(&self, _: Request<WatchRunRequest>) -> Result<Response<BoxStream<RunState>>, Status> {
         let stream = tokio_stream::StreamExt::map(WatchStream::new(self.run.broadcast.subscribe()), Ok);
@@ -316,7 +335,8 @@ impl Coordinator for CoordinatorService {
         let stored = tokio::task::spawn_blocking(move || {
             let stored = run.store_checkpoint(&meta, &files).map_err(store_status)?;
             if stored.phase_end {
-                run.phase_finished(&stored.phase).map_err(|e| Status::internal(e.to_string()))?;
+                run.phase_finished(&stored.phase)
+                    .map_err(|e| Status::internal(e.to_string()))?;
             }
             Ok::<_, Status>(stored)
         })
@@ -341,7 +361,6 @@ impl Coordinator for CoordinatorService {
             latest_id: self.run.store.latest_id().map_err(store_status)?.unwrap_or_default(),
         }))
     }
-
 
     async fn pull_checkpoint(
         &self,

@@ -26,5 +26,5 @@ pub use import::{import_file, ImportOptions, SourceFormat};
 pub use library::MotionLibrary;
 pub use mapping::SkeletonMapping;
 pub use npz::{read_library, write_library};
-pub use source::MotionSource;
 pub use retarget::{retarget, retarget_detailed, RetargetConfig, Retargeted};
+pub use source::MotionSource;

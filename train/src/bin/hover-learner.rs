@@ -9,7 +9,10 @@ use hover_proto::limits::MessageLimits;
 use hover_train::role::{run_learner, LearnerOptions};
 
 #[derive(Parser)]
-#[command(version, about = "HOVER learner: trains on the actors' trajectories and publishes policies")]
+#[command(
+    version,
+    about = "HOVER learner: trains on the actors' trajectories and publishes policies"
+)]
 struct Cli {
     /// The coordinator, e.g. `http://127.0.0.1:50051`.
     #[arg(long, env = "HOVER_COORDINATOR")]

@@ -56,11 +56,17 @@ pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result
         let truncations: Vec<usize> = (0..steps * n).filter(|&i| chunk_truncated[i]).collect();
         if !truncations.is_empty() {
             let finals = named(&chunk.final_observations, "critic").map_err(bad)?.to_f32_vec();
-            for (value, index) in learner.values(&finals, truncations.len())?.into_iter().zip(&truncations) {
+            for (value, index) in learner
+                .values(&finals, truncations.len())?
+                .into_iter()
+                .zip(&truncations)
+            {
                 final_values[*index] = value;
             }
         }
-        let bootstrap = named(&chunk.bootstrap_observations, "critic").map_err(bad)?.to_f32_vec();
+        let bootstrap = named(&chunk.bootstrap_observations, "critic")
+            .map_err(bad)?
+            .to_f32_vec();
         last_values.extend(learner.values(&bootstrap, n)?);
         let fields = [
             teacher,

@@ -73,12 +73,17 @@ pub async fn heartbeats(
     mut id: String,
     mut interval: Duration,
     report: Arc<Mutex<Report>>,
+    intake: Arc<super::service::Shared>,
     run: watch::Sender<RunState>,
 ) {
     loop {
         tokio::time::sleep(interval).await;
         let mut stats = report.lock().map(|r| r.stats.clone()).unwrap_or_default();
         stats.gauges = report.lock().map(|r| r.gauges.clone()).unwrap_or_default();
+        // The intake's counters are live, not only at the end of an iteration.
+        let stale = intake.counters.stale.load(std::sync::atomic::Ordering::Relaxed);
+        stats.chunks_dropped = stale;
+        stats.gauges.insert("stale_chunks".into(), stale as f64);
         let request = HeartbeatRequest {
             assigned_id: id.clone(),
             stats: Some(stats),

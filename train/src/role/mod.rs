@@ -61,7 +61,10 @@ pub enum RoleError {
     #[error("{0}")]
     Protocol(String),
     #[error("listening on {address}: {source}")]
-    Listen { address: SocketAddr, source: std::io::Error },
+    Listen {
+        address: SocketAddr,
+        source: std::io::Error,
+    },
     #[error(transparent)]
     Train(#[from] TrainError),
     #[error(transparent)]
@@ -79,7 +82,10 @@ impl RoleError {
             RoleError::Transport(_) => true,
             RoleError::Rpc { status, .. } => matches!(
                 status.code(),
-                tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Cancelled | tonic::Code::DeadlineExceeded
+                tonic::Code::Unavailable
+                    | tonic::Code::Unknown
+                    | tonic::Code::Cancelled
+                    | tonic::Code::DeadlineExceeded
             ),
             RoleError::Transfer(hover_proto::transfer::TransferError::Stream { .. }) => true,
             _ => false,
@@ -159,6 +165,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         id,
         interval,
         report.clone(),
+        shared.clone(),
         run_tx,
     ));
     let context = phases::Context {
@@ -183,7 +190,10 @@ async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Re
         match transport::connect(&options.coordinator, None, transport::DEFAULT_CONNECT_TIMEOUT).await {
             Ok(channel) => return Ok(transport::coordinator_client(channel, auth.clone(), options.limits)),
             Err(error) => {
-                println!("learner: coordinator at {}: {error}; retrying in {delay:?}", options.coordinator);
+                println!(
+                    "learner: coordinator at {}: {error}; retrying in {delay:?}",
+                    options.coordinator
+                );
                 tokio::time::sleep(delay).await;
                 delay = (delay * 2).min(std::time::Duration::from_secs(5));
             }

@@ -60,7 +60,11 @@ const DISTILL_COLUMNS: [&str; 9] = [
 ];
 
 /// Follows the run until it completes.
-pub fn follow(context: &Context, mut chunks: mpsc::Receiver<TrajectoryChunk>, mut run: RunWatch) -> Result<(), RoleError> {
+pub fn follow(
+    context: &Context,
+    mut chunks: mpsc::Receiver<TrajectoryChunk>,
+    mut run: RunWatch,
+) -> Result<(), RoleError> {
     loop {
         let state = run.borrow_and_update().clone();
         let phase = state.phase.clone().unwrap_or_default();
@@ -96,7 +100,12 @@ fn close_intake(context: &Context) {
     context.shared.rules.lock().expect("rules lock").closed = true;
 }
 
-fn open_intake(context: &Context, epoch: u64, requirements: TrajectoryRequirements, chunks: &mut mpsc::Receiver<TrajectoryChunk>) {
+fn open_intake(
+    context: &Context,
+    epoch: u64,
+    requirements: TrajectoryRequirements,
+    chunks: &mut mpsc::Receiver<TrajectoryChunk>,
+) {
     *context.shared.rules.lock().expect("rules lock") = IntakeRules {
         epoch,
         steps: context.config.schedule.steps_per_env as u32,
@@ -191,9 +200,12 @@ fn upload(
     };
     let stored = with_retry("uploading a checkpoint", || {
         let mut client = context.client.clone();
-        context
-            .runtime
-            .block_on(link::upload(&mut client, &context.shared.limits, meta.clone(), files.clone()))
+        context.runtime.block_on(link::upload(
+            &mut client,
+            &context.shared.limits,
+            meta.clone(),
+            files.clone(),
+        ))
     })?;
     println!(
         "learner: checkpoint {} ({} iteration {iteration}{})",
@@ -290,7 +302,10 @@ impl OraclePhase {
         let width = |name: &str| spec.observation(name).map_or(0, |l| l.size as usize);
         let mut learner = match newest_checkpoint(context, &phase.name)? {
             Some((meta, checkpoint)) => {
-                println!("learner: resuming {} from checkpoint {} (iteration {})", phase.name, meta.id, meta.iteration);
+                println!(
+                    "learner: resuming {} from checkpoint {} (iteration {})",
+                    phase.name, meta.id, meta.iteration
+                );
                 PpoLearner::from_checkpoint(&checkpoint)?
             }
             None => PpoLearner::new(
@@ -318,14 +333,27 @@ impl OraclePhase {
         let samples = config.env.num_envs * config.schedule.steps_per_env;
         loop {
             let version = base + learner.iteration();
-            publish(context, version, "oracle", learner.iteration(), learner.export_acting_policy()?);
+            publish(
+                context,
+                version,
+                "oracle",
+                learner.iteration(),
+                learner.export_acting_policy()?,
+            );
             let current = run.borrow().clone();
             if current.epoch != state.epoch {
                 return Ok(());
             }
             if phase_should_end(&current, target, learner.iteration()) {
                 close_intake(context);
-                upload(context, &phase, learner.iteration(), true, &learner.checkpoint()?, learner.export_acting_policy()?)?;
+                upload(
+                    context,
+                    &phase,
+                    learner.iteration(),
+                    true,
+                    &learner.checkpoint()?,
+                    learner.export_acting_policy()?,
+                )?;
                 wait_for_next_phase(context, state.epoch, run);
                 return Ok(());
             }
@@ -380,7 +408,14 @@ impl OraclePhase {
             );
             let interval = config.schedule.checkpoint_interval;
             if interval > 0 && iteration % interval == 0 && iteration < target {
-                upload(context, &phase, iteration, false, &learner.checkpoint()?, learner.export_acting_policy()?)?;
+                upload(
+                    context,
+                    &phase,
+                    iteration,
+                    false,
+                    &learner.checkpoint()?,
+                    learner.export_acting_policy()?,
+                )?;
             }
         }
     }
@@ -401,7 +436,10 @@ fn distill(
     println!("learner: distilling the oracle of checkpoint {}", oracle_meta.id);
     let mut student = match newest_checkpoint(context, &phase.name)? {
         Some((meta, checkpoint)) => {
-            println!("learner: resuming {} from checkpoint {} (iteration {})", phase.name, meta.id, meta.iteration);
+            println!(
+                "learner: resuming {} from checkpoint {} (iteration {})",
+                phase.name, meta.id, meta.iteration
+            );
             DaggerLearner::from_checkpoint(&checkpoint)?
         }
         None => DaggerLearner::new(
@@ -428,14 +466,27 @@ fn distill(
     let samples = config.env.num_envs * config.schedule.steps_per_env;
     loop {
         let version = base + student.iteration();
-        publish(context, version, "student", student.iteration(), student.export_acting_policy()?);
+        publish(
+            context,
+            version,
+            "student",
+            student.iteration(),
+            student.export_acting_policy()?,
+        );
         let current = run.borrow().clone();
         if current.epoch != state.epoch {
             return Ok(());
         }
         if phase_should_end(&current, target, student.iteration()) {
             close_intake(context);
-            upload(context, &phase, student.iteration(), true, &student.checkpoint()?, student.export_acting_policy()?)?;
+            upload(
+                context,
+                &phase,
+                student.iteration(),
+                true,
+                &student.checkpoint()?,
+                student.export_acting_policy()?,
+            )?;
             wait_for_next_phase(context, state.epoch, run);
             return Ok(());
         }
@@ -485,7 +536,14 @@ fn distill(
         );
         let interval = config.schedule.checkpoint_interval;
         if interval > 0 && iteration % interval == 0 && iteration < target {
-            upload(context, &phase, iteration, false, &student.checkpoint()?, student.export_acting_policy()?)?;
+            upload(
+                context,
+                &phase,
+                iteration,
+                false,
+                &student.checkpoint()?,
+                student.export_acting_policy()?,
+            )?;
         }
     }
 }

@@ -75,7 +75,10 @@ impl Shared {
         }
         if chunk.epoch != rules.epoch {
             self.counters.wrong_epoch.fetch_add(1, Ordering::Relaxed);
-            return Err((true, format!("epoch {} is not the run's epoch {}", chunk.epoch, rules.epoch)));
+            return Err((
+                true,
+                format!("epoch {} is not the run's epoch {}", chunk.epoch, rules.epoch),
+            ));
         }
         if let Err(error) = validate_trajectory_chunk(chunk, &self.spec, &rules.requirements) {
             self.counters.malformed.fetch_add(1, Ordering::Relaxed);
@@ -83,7 +86,10 @@ impl Shared {
         }
         if chunk.steps != rules.steps {
             self.counters.malformed.fetch_add(1, Ordering::Relaxed);
-            return Err((false, format!("steps: {} but the run uses {} per chunk", chunk.steps, rules.steps)));
+            return Err((
+                false,
+                format!("steps: {} but the run uses {} per chunk", chunk.steps, rules.steps),
+            ));
         }
         let latest = self.latest_version();
         if is_stale(chunk.policy_version, latest, rules.max_policy_lag) {
@@ -113,7 +119,6 @@ pub struct LearnerService {
 
 #[tonic::async_trait]
 impl Learner for LearnerService {
-
     async fn push_trajectories(
         &self,
         request: Request<Streaming<TrajectoryChunk>>,
@@ -157,7 +162,6 @@ impl Learner for LearnerService {
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
     }
 
-
     async fn get_policy(&self, request: Request<GetPolicyRequest>) -> Result<Response<BoxStream<PolicyChunk>>, Status> {
         let min_version = request.into_inner().min_version;
         let published = self
@@ -183,8 +187,10 @@ impl Learner for LearnerService {
         Ok(Response::new(Box::pin(tokio_stream::iter(frames.into_iter().map(Ok)))))
     }
 
-
-    async fn watch_policy(&self, _: Request<WatchPolicyRequest>) -> Result<Response<BoxStream<PolicyAnnouncement>>, Status> {
+    async fn watch_policy(
+        &self,
+        _: Request<WatchPolicyRequest>,
+    ) -> Result<Response<BoxStream<PolicyAnnouncement>>, Status> {
         let stream = WatchStream::new(self.shared.policy.subscribe()).filter_map(|published| {
             published.map(|p| {
                 Ok(PolicyAnnouncement {
