@@ -106,13 +106,10 @@ impl Role {
             } else {
                 self.restarts += 1;
                 println!(
-                    "{}",
-                    format!(
-                        "{} exited ({status}); restarting (restart {}), log: {}",
-                        self.name,
-                        self.restarts,
-                        self.log.display()
-                    )
+                    "{} exited ({status}); restarting (restart {}), log: {}",
+                    self.name,
+                    self.restarts,
+                    self.log.display()
                 );
                 self.start()?;
             }

@@ -84,6 +84,7 @@ pub fn valid_chunk(steps: u32, envs: u32) -> TrajectoryChunk {
         rewards: Some(filled("rewards", &[steps, envs])),
         terminated: Bytes::from(vec![0u8; (steps * envs) as usize]),
         truncated: Bytes::from(vec![0u8; (steps * envs) as usize]),
+        final_observations: Vec::new(),
         episodes: vec![EpisodeStats {
             env_index: 0,
             length: 12,
@@ -288,6 +289,7 @@ pub fn register_request(env_spec: EnvSpec) -> RegisterRequest {
         role: Role::Actor as i32,
         instance_id: "host-1".to_string(),
         env_spec: Some(env_spec),
+        advertise_address: String::new(),
     }
 }
 
