@@ -156,6 +156,9 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     install_signal_handlers();
     let token = token();
+    let token_file = args.run_dir.join("token");
+    std::fs::write(&token_file, &token).with_context(|| format!("writing {}", token_file.display()))?;
+    std::fs::set_permissions(&token_file, std::os::unix::fs::PermissionsExt::from_mode(0o600))?;
     let coordinator_port = free_port()?;
     let learner_port = free_port()?;
     let address = format!("http://127.0.0.1:{coordinator_port}");
@@ -216,9 +219,10 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         worker.start()?;
     }
     println!(
-        "hover: coordinator on {address}, learner on 127.0.0.1:{learner_port}, {} actor(s); logs in {}",
+        "hover: coordinator on {address}, learner on 127.0.0.1:{learner_port}, {} actor(s); logs in {}; token in {}",
         args.actors,
-        logs.display()
+        logs.display(),
+        token_file.display()
     );
     let result = supervise(&address, &token, &mut coordinator, &mut workers);
     for worker in &mut workers {

@@ -40,7 +40,10 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
     let logs = run.logs_text();
     let done = done.unwrap_or_else(|| panic!("the run did not finish after the learner restart{logs}"));
     assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
-    assert!(restarted.log_text().contains("resuming oracle from checkpoint"), "{logs}");
+    assert!(
+        restarted.log_text().contains("resuming oracle from checkpoint"),
+        "{logs}"
+    );
     assert!(
         restarted.log_text().contains(&format!("(iteration {newest})")),
         "resumed from iteration {newest}{logs}"
