@@ -1,5 +1,5 @@
-//! Simulation of the robot in rapier, the vectorised HOVER environment and the rollout worker.
+//! Simulation of the robot in rapier, the vectorised HOVER environment, its evaluator and the rollout worker.
 pub mod env;
 pub mod eval;
-pub mod sim;
 pub mod role;
+pub mod sim;

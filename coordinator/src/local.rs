@@ -40,7 +40,11 @@ fn sibling(name: &str) -> Result<PathBuf> {
         bail!(
             "{name} not found next to {} (build it: cargo build -p {})",
             exe.display(),
-            if name == "hover-learner" { "hover-train" } else { "hover-actor" }
+            if name == "hover-learner" {
+                "hover-train"
+            } else {
+                "hover-actor"
+            }
         );
     }
     Ok(path)
@@ -92,7 +96,9 @@ impl Role {
 
     /// Restarts a child that crashed; remembers one that finished cleanly.
     fn supervise(&mut self) -> Result<()> {
-        let Some(child) = self.child.as_mut() else { return Ok(()) };
+        let Some(child) = self.child.as_mut() else {
+            return Ok(());
+        };
         if let Some(status) = child.try_wait()? {
             self.child = None;
             if status.success() {
@@ -100,13 +106,10 @@ impl Role {
             } else {
                 self.restarts += 1;
                 println!(
-                    "{}",
-                    format!(
                     "{} exited ({status}); restarting (restart {}), log: {}",
                     self.name,
                     self.restarts,
                     self.log.display()
-                    )
                 );
                 self.start()?;
             }
@@ -153,6 +156,9 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     install_signal_handlers();
     let token = token();
+    let token_file = args.run_dir.join("token");
+    std::fs::write(&token_file, &token).with_context(|| format!("writing {}", token_file.display()))?;
+    std::fs::set_permissions(&token_file, std::os::unix::fs::PermissionsExt::from_mode(0o600))?;
     let coordinator_port = free_port()?;
     let learner_port = free_port()?;
     let address = format!("http://127.0.0.1:{coordinator_port}");
@@ -213,9 +219,10 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         worker.start()?;
     }
     println!(
-        "hover: coordinator on {address}, learner on 127.0.0.1:{learner_port}, {} actor(s); logs in {}",
+        "hover: coordinator on {address}, learner on 127.0.0.1:{learner_port}, {} actor(s); logs in {}; token in {}",
         args.actors,
-        logs.display()
+        logs.display(),
+        token_file.display()
     );
     let result = supervise(&address, &token, &mut coordinator, &mut workers);
     for worker in &mut workers {
