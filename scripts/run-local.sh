@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: trains the oracle on the built-in motion library with PPO, then
-# distils the student with DAgger, in one process. Extra arguments go to hover-train
-# (e.g. --set env.num_envs=64 --out runs/mine).
+# The main job on the embedded default: `hover run --local` on configs/quickstart.toml — coordinator,
+# learner and actor processes on loopback, oracle PPO on the built-in standing motions, DAgger
+# distillation of the student, then evaluation. Extra arguments go to `hover run`
+# (e.g. --actors 2 --run-dir runs/mine).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 eval "$(scripts/setup-libtorch.sh)"
-cargo build --release --locked -p hover-train
-exec target/release/hover-train --config configs/quickstart.toml --out runs/quickstart "$@"
+cargo build --release --locked -p hover-coordinator -p hover-train -p hover-actor --bins
+exec target/release/hover run --local --config configs/quickstart.toml --run-dir runs/quickstart "$@"

@@ -7,8 +7,8 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, PolicyInput};
 use hover_coordinator::evaluation::{
-    find_run_config, motion_source_from_arg, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role, RunEnvironment,
-    EVAL_JSON, EVAL_MARKDOWN,
+    find_run_config, motion_source_from_arg, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role,
+    RunEnvironment, EVAL_JSON, EVAL_MARKDOWN,
 };
 use hover_coordinator::report::{write_report, Comparison, View};
 use hover_core::command::NamedMode;
@@ -91,7 +91,10 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         Some(path) => RunEnvironment::read(path)?,
         None => RunEnvironment::defaults(),
     };
-    let motion_source = args.motions.as_deref().map_or(run.motions.clone(), motion_source_from_arg);
+    let motion_source = args
+        .motions
+        .as_deref()
+        .map_or(run.motions.clone(), motion_source_from_arg);
     let motions = motion_source
         .load(&model)
         .with_context(|| format!("loading the motions {motion_source:?}"))?;

@@ -29,8 +29,7 @@ use prost::Message;
 use serde::Serialize;
 use tonic::transport::Channel;
 
-/// The checkpoint file holding the environment spec the policy was trained in.
-pub const ENV_SPEC_FILE: &str = "env_spec.pb";
+pub use hover_proto::env_spec::ENV_SPEC_FILE;
 /// The checkpoint file holding the acting policy.
 pub const POLICY_FILE: &str = crate::policy_files::POLICY_FILE;
 /// The description `pull` writes beside the files.

@@ -1,7 +1,7 @@
 //! Helpers for the multi-process tests: the role binaries next to the test executable, free loopback
 //! ports, child processes that are killed when dropped, and a client for the coordinator's status.
 //!
-//! The binaries are `target/<profile>/{hover, hover-learner, hover-actor}`; `cargo test --workspace`
+//! The binaries are `target/<profile>/{hover, hover-learner, hover-actor, hover-deploy}`; `cargo test --workspace`
 //! builds them, and a test that cannot find one fails saying how to build it.
 
 use std::net::TcpListener;
@@ -77,7 +77,7 @@ pub fn binary(name: &str) -> PathBuf {
     let path = profile_dir.join(name);
     assert!(
         path.exists(),
-        "{} is not built; build the role binaries first: cargo build -p hover-coordinator -p hover-train -p hover-actor --bins",
+        "{} is not built; build the role binaries first: cargo build -p hover-coordinator -p hover-train -p hover-actor -p hover-deploy --bins",
         path.display()
     );
     path

@@ -8,8 +8,10 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
 use hover_learner::{Checkpoint, CheckpointManifest, DaggerDims, DaggerLearner, PpoDims, PpoLearner};
+use hover_proto::env_spec::ENV_SPEC_FILE;
 use hover_proto::trajectory::TrajectoryRequirements;
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
+use prost::Message;
 use tokio::sync::mpsc;
 
 use super::link::{self, Client, Report};
@@ -190,6 +192,7 @@ fn upload(
         (LEARNER_MANIFEST_FILE.to_string(), manifest),
         (LEARNER_TENSORS_FILE.to_string(), checkpoint.tensors.clone()),
         (POLICY_FILE.to_string(), policy),
+        (ENV_SPEC_FILE.to_string(), context.shared.spec.encode_to_vec()),
     ];
     let meta = CheckpointMeta {
         run: context.config.name.clone(),
