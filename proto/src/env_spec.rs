@@ -198,7 +198,7 @@ pub fn check_env_spec(expected: &EnvSpec, offered: Option<&EnvSpec>) -> Result<(
     )))
 }
 
-/// The checkpoint file holding the encoded [`EnvSpec`](crate::EnvSpec) a policy was trained in, so that a
+/// The checkpoint file holding the encoded [`EnvSpec`] a policy was trained in, so that a
 /// deployment can check it before running the policy.
 pub const ENV_SPEC_FILE: &str = "env_spec.pb";
 
