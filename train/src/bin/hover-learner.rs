@@ -23,7 +23,7 @@ struct Cli {
     /// Where the learner service listens.
     #[arg(long, env = "HOVER_LEARNER_LISTEN", default_value = "0.0.0.0:50052")]
     listen: SocketAddr,
-    /// The address actors are given (default: http://<listen address>).
+    /// The address actors are given (default: `http://` and the listen address).
     #[arg(long, env = "HOVER_LEARNER_ADVERTISE")]
     advertise: Option<String>,
     /// Where curves and the resolved config are written.
