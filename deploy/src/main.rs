@@ -15,6 +15,7 @@ use hover_deploy::clip_player::ClipPlayer;
 use hover_deploy::command_mode::runtime_layout;
 use hover_deploy::export::export_policy;
 use hover_deploy::mcap_recorder::{McapRecorder, RecorderOptions};
+use hover_deploy::mixed_source::{owned_elements, MixedSource};
 use hover_deploy::policy_files::load_policy;
 use hover_deploy::pull::{deployment_env_spec, pull_checkpoint, CheckpointChoice, PullRequest};
 use hover_deploy::recording_check::verify_recording;
@@ -104,6 +105,10 @@ struct RunArgs {
     /// Seconds after which a command element that stops updating is masked out.
     #[arg(long, default_value_t = 0.1)]
     element_timeout: f64,
+    /// After a fall, put the simulated robot back on the reference and go on, so that every segment of
+    /// the timeline is measured (falls are counted per segment).
+    #[arg(long)]
+    restart_after_fall: bool,
     /// Also write the report as JSON here.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -111,6 +116,11 @@ struct RunArgs {
     /// of the clip; needs `--realtime`. The clip's first frame is still the starting pose.
     #[arg(long)]
     teleop_listen: Option<std::net::SocketAddr>,
+    /// Mix the teleoperation stream with the clip: these elements (command element names or modes, e.g.
+    /// `omnih2o` for a headset's head and hands) come from the stream only, every other element from the
+    /// clip. Without it the stream provides every element.
+    #[arg(long, value_delimiter = ',', requires = "teleop_listen")]
+    teleop_elements: Vec<String>,
 }
 
 fn main() -> Result<()> {
@@ -129,7 +139,7 @@ fn pull(args: PullArgs) -> Result<()> {
         out: args.out,
         max_bytes: args.max_mib << 20,
     };
-    let expected = deployment_env_spec(&RobotModel::h1());
+    let expected = deployment_env_spec(&RobotModel::h1())?;
     let pulled = runtime.block_on(async {
         let channel = connect(&args.coordinator, None, DEFAULT_CONNECT_TIMEOUT).await?;
         anyhow::Ok(pull_checkpoint(channel, &args.token, &request, &expected).await?)
@@ -201,6 +211,7 @@ fn run(args: RunArgs) -> Result<()> {
         action_scale: env.action_scale,
         action_clip: env.action_clip,
         safety,
+        restart_after_fall: args.restart_after_fall,
         ..RuntimeConfig::default()
     };
     let runtime = Runtime::new(&model, loaded.policy, config)?;
@@ -270,7 +281,31 @@ fn run(args: RunArgs) -> Result<()> {
                     .serve(address),
             );
             println!("teleoperation stream served at {address}");
-            runtime.run(&mut robot, &mut teleop, &timeline, recorder.as_mut(), None, clock)?
+            if args.teleop_elements.is_empty() {
+                runtime.run(&mut robot, &mut teleop, &timeline, recorder.as_mut(), None, clock)?
+            } else {
+                let owned = owned_elements(&args.teleop_elements, &runtime_layout(&layout)?, runtime.masks())?;
+                let streamed: Vec<&str> = layout
+                    .elements
+                    .iter()
+                    .zip(&owned)
+                    .filter(|(_, &o)| o)
+                    .map(|(e, _)| e.name.as_str())
+                    .collect();
+                println!(
+                    "the stream provides {}; the clip provides the other elements",
+                    streamed.join(", ")
+                );
+                let mut mixed = MixedSource::new(teleop, clip_source, owned);
+                runtime.run(
+                    &mut robot,
+                    &mut mixed,
+                    &timeline,
+                    recorder.as_mut(),
+                    Some(&mut evaluation),
+                    clock,
+                )?
+            }
         }
         _ => runtime.run(
             &mut robot,
@@ -308,22 +343,31 @@ fn run(args: RunArgs) -> Result<()> {
 }
 
 fn print_report(report: &RunReport) {
-    match report.fell_at_s {
-        None => println!("survival: stood for the whole {:.2} s", report.duration_s),
-        Some(t) => println!("survival: FELL at {t:.2} s of {:.2} s", report.duration_s),
+    match (report.falls_at_s.as_slice(), report.fell_at_s) {
+        ([], _) => println!("survival: stood for the whole {:.2} s", report.duration_s),
+        (_, Some(t)) if report.falls_at_s.len() == 1 => {
+            println!("survival: FELL at {t:.2} s of {:.2} s", report.duration_s)
+        }
+        (falls, _) => println!(
+            "survival: {} falls in {:.2} s, restarted on the reference after each (at {} s)",
+            falls.len(),
+            report.duration_s,
+            falls.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", ")
+        ),
     }
-    println!("tracking per mode segment (frames before any fall):");
+    println!("tracking per mode segment (frames while standing):");
     println!(
-        "  {:<11} {:>7} {:>7} {:>6} {:>8} {:>10} {:>12} {:>12} {:>10}",
-        "mode", "start", "end", "frames", "tracked", "mpjpe mm", "g-mpjpe mm", "upper rad", "lower rad"
+        "  {:<11} {:>7} {:>7} {:>6} {:>5} {:>8} {:>10} {:>12} {:>12} {:>10}",
+        "mode", "start", "end", "frames", "falls", "tracked", "mpjpe mm", "g-mpjpe mm", "upper rad", "lower rad"
     );
     for s in &report.segments {
         println!(
-            "  {:<11} {:>7.2} {:>7.2} {:>6} {:>8} {:>10.1} {:>12.1} {:>12.4} {:>10.4}",
+            "  {:<11} {:>7.2} {:>7.2} {:>6} {:>5} {:>8} {:>10.1} {:>12.1} {:>12.4} {:>10.4}",
             s.mode.name(),
             s.start_s,
             s.end_s,
             s.frames,
+            s.falls,
             if s.tracked_keypoints == 0 {
                 "all".to_string()
             } else {

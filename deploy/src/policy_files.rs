@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use hover_actor::env::EnvConfig;
 use hover_core::policy::{MlpPolicy, PolicyError};
+use hover_proto::env_spec::RUN_CONFIG_FILE;
 use serde::Deserialize;
 
 /// The acting policy's file name inside a phase directory.
@@ -48,8 +49,9 @@ pub fn policy_file(path: &Path) -> PathBuf {
     }
 }
 
-/// Reads a policy and, where there is one (`../config.toml` of its directory, as `hover-train` writes
-/// runs), the environment section of its run configuration.
+/// Reads a policy and, where there is one, the environment section of its run configuration:
+/// `config.toml` beside the policy (a pulled checkpoint), or in the directory above (a run directory as
+/// `hover-train` writes it).
 pub fn load_policy(path: &Path) -> Result<LoadedPolicy, PolicyFileError> {
     let file = policy_file(path);
     let shown = file.display().to_string();
@@ -59,11 +61,13 @@ pub fn load_policy(path: &Path) -> Result<LoadedPolicy, PolicyFileError> {
     })?;
     let policy =
         MlpPolicy::from_safetensors(&bytes).map_err(|source| PolicyFileError::Policy { path: shown, source })?;
-    let run_config = file
-        .parent()
-        .and_then(Path::parent)
-        .map(|run| run.join("config.toml"))
-        .filter(|p| p.is_file());
+    let beside = file.parent();
+    let above = beside.and_then(Path::parent);
+    let run_config = [beside, above]
+        .into_iter()
+        .flatten()
+        .map(|dir| dir.join(RUN_CONFIG_FILE))
+        .find(|p| p.is_file());
     let env = match &run_config {
         Some(config) => read_env_config(config)?,
         None => EnvConfig::default(),

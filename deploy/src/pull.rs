@@ -16,14 +16,13 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use hover_core::obs::{ObsLayout, StudentLayout};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
 use hover_proto::auth::{AttachBearer, TokenError};
 use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::{reassemble, unpack_checkpoint_files, TransferError};
 use hover_proto::transport::coordinator_client;
-use hover_proto::v1::{CheckpointChunk, CheckpointMeta, EnvSpec, Layout, LayoutSlice};
+use hover_proto::v1::{CheckpointChunk, CheckpointMeta, EnvSpec};
 use hover_proto::v1::{ListCheckpointsRequest, PullCheckpointRequest};
 use prost::Message;
 use serde::Serialize;
@@ -70,6 +69,8 @@ pub enum PullError {
     BadPolicy { id: String, message: String },
     #[error("checkpoint {id}: file name {name:?} is not a plain file name")]
     BadFileName { id: String, name: String },
+    #[error("this deployment's environment spec: {0}")]
+    Spec(String),
     #[error("{path} already exists; pull into a new directory")]
     OutExists { path: String },
     #[error("{path}: {source}")]
@@ -128,17 +129,10 @@ pub struct PulledFile {
 /// The environment spec a deployment of the student on `model` needs: the robot, joints and action
 /// size, the student observation and the command layout. The configuration hash is left empty: it names
 /// training settings (rewards, randomisation) that do not change what the policy reads or writes.
-pub fn deployment_env_spec(model: &RobotModel) -> EnvSpec {
-    let student = StudentLayout::new(model);
-    EnvSpec {
-        protocol_version: hover_proto::PROTOCOL_VERSION,
-        robot_name: model.name.clone(),
-        joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
-        observations: vec![layout(&student.student)],
-        command: Some(layout(&student.command.value_layout())),
-        action_size: model.num_joints() as u32,
-        config_hash: String::new(),
-    }
+pub fn deployment_env_spec(model: &RobotModel) -> Result<EnvSpec, PullError> {
+    let spec = hover_actor::role::env_spec(model, &hover_actor::env::EnvConfig::default())
+        .map_err(|e| PullError::Spec(e.to_string()))?;
+    Ok(deployment_view(&spec))
 }
 
 /// The part of a spec a deployment depends on: the student observation only, no configuration hash.
@@ -152,22 +146,6 @@ pub fn deployment_view(spec: &EnvSpec) -> EnvSpec {
             .collect(),
         config_hash: String::new(),
         ..spec.clone()
-    }
-}
-
-fn layout(layout: &ObsLayout) -> Layout {
-    Layout {
-        name: layout.name.clone(),
-        size: layout.len() as u32,
-        slices: layout
-            .slices
-            .iter()
-            .map(|s| LayoutSlice {
-                name: s.name.clone(),
-                offset: s.start as u32,
-                len: s.len as u32,
-            })
-            .collect(),
     }
 }
 

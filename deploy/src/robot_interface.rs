@@ -60,4 +60,10 @@ pub trait RobotInterface {
     fn efforts(&self) -> Option<&[f64]> {
         None
     }
+
+    /// Puts the robot back in `state`, at rest: a simulator can, after a fall, so that one run measures
+    /// every segment of a timeline. A real robot cannot and returns `Ok(false)`.
+    fn restart(&mut self, _state: &RobotState) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
 }

@@ -70,6 +70,10 @@ pub struct RuntimeConfig {
     /// tilt rule) or its root is lower than `fall_height`.
     pub fall_tilt: f64,
     pub fall_height: f64,
+    /// After a fall, put the robot back on the reference (where the backend can, i.e. in simulation)
+    /// and go on, so that every segment of a timeline is measured; otherwise the run goes on with the
+    /// fallen robot and measures nothing more.
+    pub restart_after_fall: bool,
 }
 
 impl Default for RuntimeConfig {
@@ -89,6 +93,7 @@ impl Default for RuntimeConfig {
             },
             fall_tilt: 0.7,
             fall_height: 0.5,
+            restart_after_fall: false,
         }
     }
 }
@@ -99,7 +104,10 @@ pub struct SegmentReport {
     pub mode: NamedMode,
     pub start_s: f64,
     pub end_s: f64,
+    /// Frames measured: those while the robot stood.
     pub frames: usize,
+    /// Falls within the segment (more than one only with `restart_after_fall`).
+    pub falls: usize,
     /// Keypoints the mode tracks; a joint or root mode tracks none, and its errors are over all keypoints.
     pub tracked_keypoints: usize,
     /// E_mpjpe (root-relative) over the tracked keypoints, mm.
@@ -117,8 +125,11 @@ pub struct RunReport {
     pub realtime: bool,
     pub ticks: u64,
     pub duration_s: f64,
-    /// When the robot fell (loop seconds), if it did.
+    /// When the robot first fell (loop seconds), if it did.
     pub fell_at_s: Option<f64>,
+    /// Every fall (loop seconds); the robot was restarted after each but the last when
+    /// `restart_after_fall` was on.
+    pub falls_at_s: Vec<f64>,
     pub segments: Vec<SegmentReport>,
     pub timing: TimingReport,
     /// Wall seconds the backend took to take a command (the simulated backend steps physics there).
@@ -175,6 +186,7 @@ struct SegmentFrames {
     start: f64,
     end: f64,
     frames: Vec<TrackedFrame>,
+    falls: usize,
 }
 
 impl Runtime {
@@ -233,6 +245,11 @@ impl Runtime {
         &self.command
     }
 
+    /// The element mask of every mode over the command layout.
+    pub fn masks(&self) -> &ModeMasks {
+        &self.masks
+    }
+
     /// Runs the loop until the duration or the timeline's end. `evaluation` is the reference the
     /// tracking is measured against (the clip being played back), if there is one.
     pub fn run<R, S, W>(
@@ -266,7 +283,10 @@ impl Runtime {
         let mut robot_write = RunningStats::default();
         let mut rejected = 0u64;
         let mut observation_errors = 0u64;
-        let mut fell_at: Option<f64> = None;
+        let mut falls: Vec<f64> = Vec::new();
+        // Fallen and not restarted: nothing more is measured.
+        let mut down = false;
+        let mut restarted = false;
         let mut segments: Vec<SegmentFrames> = Vec::new();
 
         let end = timeline.end().map_or(config.duration, |e| e.min(config.duration));
@@ -294,7 +314,7 @@ impl Runtime {
             // led to it) after each step and fills it with the first state at reset.
             let proprio_ok = self.student.write_proprioception(&sample.state, &mut proprio).is_ok();
             if proprio_ok {
-                let pushed = if tick == 0 {
+                let pushed = if tick == 0 || restarted {
                     history.fill(&proprio, &last_action)
                 } else {
                     history.push(&proprio, &last_action)
@@ -368,15 +388,28 @@ impl Runtime {
                 missed_deadlines: missed,
             });
 
-            if fell_at.is_none() && self.fallen(&sample.state) {
-                fell_at = Some(now);
+            restarted = false;
+            let fell = !down && self.fallen(&sample.state);
+            if fell {
+                falls.push(now);
+                down = true;
             }
             let evaluated = evaluation.as_deref_mut().map(|player| player.frame_at(now).clone());
             if let Some(reference) = &evaluated {
-                // Every segment is reported; frames after a fall do not count.
+                // Every segment is reported; frames while the robot is down do not count.
                 let segment = self.segment_for(&mut segments, timeline, now, end);
-                if fell_at.is_none() {
+                if fell {
+                    segment.falls += 1;
+                } else if !down {
                     segment.frames.push(self.tracked_frame(&sample.state, reference));
+                }
+                if fell && config.restart_after_fall {
+                    let state = reference.robot_state();
+                    if robot.restart(&state).map_err(|e| RuntimeError::Robot(Box::new(e)))? {
+                        down = false;
+                        restarted = true;
+                        last_action.fill(0.0);
+                    }
                 }
             }
             if let Some(recorder) = recorder.as_deref_mut() {
@@ -393,7 +426,8 @@ impl Runtime {
             realtime: config.realtime,
             ticks: timing.ticks,
             duration_s: timing.ticks as f64 * config.period,
-            fell_at_s: fell_at,
+            fell_at_s: falls.first().copied(),
+            falls_at_s: falls,
             segments: segments.iter().map(|s| self.segment_report(s)).collect(),
             timing,
             robot_write_mean_s: robot_write.mean(),
@@ -429,6 +463,7 @@ impl Runtime {
                 start,
                 end,
                 frames: Vec::new(),
+                falls: 0,
             });
         }
         segments.last_mut().expect("just pushed")
@@ -489,6 +524,7 @@ impl Runtime {
             start_s: segment.start,
             end_s: segment.end,
             frames: segment.frames.len(),
+            falls: segment.falls,
             tracked_keypoints: tracked.len(),
             mpjpe_mm: metrics.mpjpe_mm,
             g_mpjpe_mm: metrics.g_mpjpe_mm,

@@ -124,6 +124,16 @@ impl RobotInterface for SimRobot {
         Some(&self.efforts)
     }
 
+    fn restart(&mut self, state: &RobotState) -> Result<bool, SimError> {
+        self.sim.reset(state)?;
+        self.efforts.fill(0.0);
+        self.sample = StateSample {
+            state: self.sim.state(),
+            timestamp: self.now(),
+        };
+        Ok(true)
+    }
+
     fn write_command(&mut self, command: &JointCommand) -> Result<(), SimError> {
         let n = self.sim.model().num_joints();
         let started = Instant::now();

@@ -134,7 +134,7 @@ impl Fixture {
             out: out.to_path_buf(),
             max_bytes: 64 << 20,
         };
-        let expected = deployment_env_spec(&RobotModel::h1());
+        let expected = deployment_env_spec(&RobotModel::h1()).unwrap();
         self.runtime.block_on(async {
             let channel = connect(&self.address, None, DEFAULT_CONNECT_TIMEOUT).await.unwrap();
             pull_checkpoint(channel, token, &request, &expected).await.map(|_| ())
@@ -146,7 +146,7 @@ impl Fixture {
 fn a_deployable_checkpoint_is_pulled_verified_and_loads() {
     let model = RobotModel::h1();
     let f = fixture();
-    let spec = deployment_env_spec(&model).encode_to_vec();
+    let spec = deployment_env_spec(&model).unwrap().encode_to_vec();
     let policy = policy_bytes(&model, StudentLayout::new(&model).student.len());
     write_checkpoint(&f.store, 10, &[("env_spec.pb", &spec), ("policy.safetensors", &policy)]);
     let newest = write_checkpoint(&f.store, 20, &[("env_spec.pb", &spec), ("policy.safetensors", &policy)]);
@@ -176,7 +176,7 @@ fn mismatches_are_refused_with_a_clear_error_and_nothing_written() {
     let f = fixture();
     let student = StudentLayout::new(&model).student.len();
     let policy = policy_bytes(&model, student);
-    let mut other = deployment_env_spec(&model);
+    let mut other = deployment_env_spec(&model).unwrap();
     other.robot_name = "g1".into();
     other.observations[0].size = 1781;
     let other_id = write_checkpoint(

@@ -5,10 +5,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use tch::{Device, Kind, Tensor};
 
+use crate::adam::Adam;
+use crate::config::AdamConfig;
 use crate::error::{CheckpointError, LearnerError};
 use crate::rng::{LearnerRng, RNG_STATE_BYTES};
 use crate::tensor_util::to_f32_vec;
@@ -123,6 +126,15 @@ impl Checkpoint {
         Ok(())
     }
 
+    /// The learner's config and widths recorded in the manifest.
+    pub(crate) fn config_and_dims<C: DeserializeOwned, D: DeserializeOwned>(&self) -> Result<(C, D), CheckpointError> {
+        let config =
+            serde_json::from_value(self.manifest.config.clone()).map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let dims =
+            serde_json::from_value(self.manifest.dims.clone()).map_err(|e| CheckpointError::Config(e.to_string()))?;
+        Ok((config, dims))
+    }
+
     /// Checks that this checkpoint holds a learner of `kind`.
     pub(crate) fn expect_kind(&self, kind: &'static str) -> Result<(), CheckpointError> {
         if self.manifest.kind == kind {
@@ -174,14 +186,33 @@ impl CheckpointWriter {
         );
     }
 
-    /// Encodes everything with its manifest.
+    /// Parameters under their names, each with its Adam moments (`adam.m.NAME`, `adam.v.NAME`), and
+    /// Adam's step count.
+    pub fn parameters_with_moments(
+        &mut self,
+        names: &[String],
+        parameters: &[&Tensor],
+        optimizer: &Adam,
+    ) -> Result<(), LearnerError> {
+        for (index, (name, parameter)) in names.iter().zip(parameters).enumerate() {
+            self.tensor(name, parameter)?;
+            self.tensor(&format!("adam.m.{name}"), &optimizer.first_moments()[index])?;
+            self.tensor(&format!("adam.v.{name}"), &optimizer.second_moments()[index])?;
+        }
+        self.counter("adam.step", optimizer.step_count());
+        Ok(())
+    }
+
+    /// Encodes everything with its manifest, which records the learner's resolved config and widths.
     pub fn finish(
         self,
         kind: &str,
         iteration: u64,
-        config: serde_json::Value,
-        dims: serde_json::Value,
+        config: &impl Serialize,
+        dims: &impl Serialize,
     ) -> Result<Checkpoint, CheckpointError> {
+        let config = serde_json::to_value(config).map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let dims = serde_json::to_value(dims).map_err(|e| CheckpointError::Config(e.to_string()))?;
         let views = self
             .entries
             .iter()
@@ -266,6 +297,31 @@ impl<'a> CheckpointReader<'a> {
             expected: "a counter ≥ 0".to_owned(),
             found: value.to_string(),
         })
+    }
+
+    /// Parameters saved by [`CheckpointWriter::parameters_with_moments`], set into `parameters` (which
+    /// give the expected shapes), and the Adam optimiser they were trained with.
+    pub fn parameters_with_moments(
+        &self,
+        names: &[String],
+        shapes: &[Vec<usize>],
+        parameters: Vec<&mut Tensor>,
+        adam: AdamConfig,
+        device: Device,
+    ) -> Result<Adam, LearnerError> {
+        let mut first_moments = Vec::with_capacity(names.len());
+        let mut second_moments = Vec::with_capacity(names.len());
+        for ((name, shape), parameter) in names.iter().zip(shapes).zip(parameters) {
+            *parameter = self.tensor(name, shape, device)?.set_requires_grad(true);
+            first_moments.push(self.tensor(&format!("adam.m.{name}"), shape, device)?);
+            second_moments.push(self.tensor(&format!("adam.v.{name}"), shape, device)?);
+        }
+        Ok(Adam::from_state(
+            adam,
+            first_moments,
+            second_moments,
+            self.counter("adam.step")?,
+        ))
     }
 
     /// A generator state.

@@ -8,7 +8,7 @@ use crate::batch::DistillationBatch;
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::DaggerConfig;
 use crate::device::DeviceChoice;
-use crate::error::{CheckpointError, LearnerError};
+use crate::error::LearnerError;
 use crate::losses::{clip_gradient_norm, distillation_loss};
 use crate::mlp::Mlp;
 use crate::normalizer::RunningNormalizer;
@@ -199,24 +199,12 @@ impl DaggerLearner {
     /// Parameters, Adam state, normaliser, counters, generator and config.
     pub fn checkpoint(&self) -> Result<Checkpoint, LearnerError> {
         let mut writer = CheckpointWriter::default();
-        for (index, (name, parameter)) in self
-            .student
-            .parameter_names("student")
-            .iter()
-            .zip(self.student.parameters())
-            .enumerate()
-        {
-            writer.tensor(name, parameter)?;
-            writer.tensor(&format!("adam.m.{name}"), &self.optimizer.first_moments()[index])?;
-            writer.tensor(&format!("adam.v.{name}"), &self.optimizer.second_moments()[index])?;
-        }
-        writer.counter("adam.step", self.optimizer.step_count());
+        let names = self.student.parameter_names("student");
+        writer.parameters_with_moments(&names, &self.student.parameters(), &self.optimizer)?;
         write_normalizer(&mut writer, "normalizer", &self.normalizer);
         writer.counter("learner.iteration", self.iteration);
         writer.rng("rng.update", &self.rng);
-        let config = serde_json::to_value(&self.config).map_err(|e| CheckpointError::Config(e.to_string()))?;
-        let dims = serde_json::to_value(self.dims).map_err(|e| CheckpointError::Config(e.to_string()))?;
-        Ok(writer.finish(DAGGER_KIND, self.iteration, config, dims)?)
+        Ok(writer.finish(DAGGER_KIND, self.iteration, &self.config, &self.dims)?)
     }
 
     /// Restores a learner exactly as it was saved.
@@ -229,30 +217,17 @@ impl DaggerLearner {
     pub fn from_checkpoint_on(checkpoint: &Checkpoint, device: Option<DeviceChoice>) -> Result<Self, LearnerError> {
         checkpoint.expect_kind(DAGGER_KIND)?;
         let reader = CheckpointReader::new(checkpoint)?;
-        let mut config: DaggerConfig = serde_json::from_value(checkpoint.manifest.config.clone())
-            .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let (mut config, dims): (DaggerConfig, DaggerDims) = checkpoint.config_and_dims()?;
         if let Some(device) = device {
             config.device = device;
         }
-        let dims: DaggerDims = serde_json::from_value(checkpoint.manifest.dims.clone())
-            .map_err(|e| CheckpointError::Config(e.to_string()))?;
         let mut learner = Self::new(config, dims)?;
         let device = learner.device;
         let names = learner.student.parameter_names("student");
         let shapes = learner.student.parameter_shapes();
-        let mut first_moments = Vec::with_capacity(names.len());
-        let mut second_moments = Vec::with_capacity(names.len());
-        for ((name, shape), parameter) in names.iter().zip(&shapes).zip(learner.student.parameters_mut()) {
-            *parameter = reader.tensor(name, shape, device)?.set_requires_grad(true);
-            first_moments.push(reader.tensor(&format!("adam.m.{name}"), shape, device)?);
-            second_moments.push(reader.tensor(&format!("adam.v.{name}"), shape, device)?);
-        }
-        learner.optimizer = Adam::from_state(
-            learner.config.adam.clone(),
-            first_moments,
-            second_moments,
-            reader.counter("adam.step")?,
-        );
+        let adam = learner.config.adam.clone();
+        learner.optimizer =
+            reader.parameters_with_moments(&names, &shapes, learner.student.parameters_mut(), adam, device)?;
         let normalizer_config = learner.config.obs_normalization.clone();
         learner.normalizer = read_normalizer(&reader, "normalizer", dims.observations, &normalizer_config, device)?;
         learner.iteration = reader.counter("learner.iteration")?;

@@ -10,7 +10,7 @@ use crate::batch::{PpoDims, RolloutBatch};
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::{LearningRateSchedule, PpoConfig};
 use crate::device::DeviceChoice;
-use crate::error::{CheckpointError, LearnerError};
+use crate::error::LearnerError;
 use crate::gae::{generalized_advantages, GaeInput};
 use crate::losses::{
     clip_gradient_norm, clipped_surrogate_loss, gaussian_entropy, gaussian_kl, gaussian_log_prob, value_loss,
@@ -391,13 +391,7 @@ impl PpoLearner {
     /// Parameters, Adam state, normalisers, counters, learning rate, generators and config.
     pub fn checkpoint(&self) -> Result<Checkpoint, LearnerError> {
         let mut writer = CheckpointWriter::default();
-        let names = self.model.parameter_names();
-        for (index, (name, parameter)) in names.iter().zip(self.model.parameters()).enumerate() {
-            writer.tensor(name, parameter)?;
-            writer.tensor(&format!("adam.m.{name}"), &self.optimizer.first_moments()[index])?;
-            writer.tensor(&format!("adam.v.{name}"), &self.optimizer.second_moments()[index])?;
-        }
-        writer.counter("adam.step", self.optimizer.step_count());
+        writer.parameters_with_moments(&self.model.parameter_names(), &self.model.parameters(), &self.optimizer)?;
         write_normalizer(&mut writer, "actor_normalizer", &self.model.actor_normalizer);
         write_normalizer(&mut writer, "critic_normalizer", &self.model.critic_normalizer);
         writer.f64s("learner.learning_rate", &[self.learning_rate]);
@@ -406,9 +400,7 @@ impl PpoLearner {
         writer.counter("learner.iteration", self.iteration);
         writer.rng("rng.update", &self.update_rng);
         writer.rng("rng.act", &self.act_rng);
-        let config = serde_json::to_value(&self.config).map_err(|e| CheckpointError::Config(e.to_string()))?;
-        let dims = serde_json::to_value(self.dims).map_err(|e| CheckpointError::Config(e.to_string()))?;
-        Ok(writer.finish(PPO_KIND, self.iteration, config, dims)?)
+        Ok(writer.finish(PPO_KIND, self.iteration, &self.config, &self.dims)?)
     }
 
     /// Restores a learner exactly as it was saved; its next update equals the one it would have made.
@@ -421,30 +413,17 @@ impl PpoLearner {
     pub fn from_checkpoint_on(checkpoint: &Checkpoint, device: Option<DeviceChoice>) -> Result<Self, LearnerError> {
         checkpoint.expect_kind(PPO_KIND)?;
         let reader = CheckpointReader::new(checkpoint)?;
-        let mut config: PpoConfig = serde_json::from_value(checkpoint.manifest.config.clone())
-            .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let (mut config, dims): (PpoConfig, PpoDims) = checkpoint.config_and_dims()?;
         if let Some(device) = device {
             config.device = device;
         }
-        let dims: PpoDims = serde_json::from_value(checkpoint.manifest.dims.clone())
-            .map_err(|e| CheckpointError::Config(e.to_string()))?;
         let mut learner = Self::new(config, dims)?;
         let device = learner.device;
         let names = learner.model.parameter_names();
         let shapes = learner.model.parameter_shapes();
-        let mut first_moments = Vec::with_capacity(names.len());
-        let mut second_moments = Vec::with_capacity(names.len());
-        for ((name, shape), parameter) in names.iter().zip(&shapes).zip(learner.model.parameters_mut()) {
-            *parameter = reader.tensor(name, shape, device)?.set_requires_grad(true);
-            first_moments.push(reader.tensor(&format!("adam.m.{name}"), shape, device)?);
-            second_moments.push(reader.tensor(&format!("adam.v.{name}"), shape, device)?);
-        }
-        learner.optimizer = Adam::from_state(
-            learner.config.adam.clone(),
-            first_moments,
-            second_moments,
-            reader.counter("adam.step")?,
-        );
+        let adam = learner.config.adam.clone();
+        learner.optimizer =
+            reader.parameters_with_moments(&names, &shapes, learner.model.parameters_mut(), adam, device)?;
         let normalizer_config = learner.config.obs_normalization.clone();
         learner.model.actor_normalizer = read_normalizer(
             &reader,

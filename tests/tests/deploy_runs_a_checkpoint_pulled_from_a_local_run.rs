@@ -1,6 +1,7 @@
 //! The deployment path end to end: a tiny run on loopback, its student pulled from the live coordinator
 //! with `hover-deploy pull` (sha256 and environment spec verified), exported, and run on the simulated H1
-//! under a timeline of mode switches with an MCAP recording.
+//! with the run's own settings (the checkpoint's `config.toml`) under a timeline of mode switches with an
+//! MCAP recording.
 
 use std::process::Command;
 use std::time::Duration;
@@ -57,6 +58,10 @@ fn student_of_a_local_run_is_pulled_exported_and_run() {
         String::from_utf8_lossy(&pull.stderr)
     );
     assert!(pulled.join("policy.safetensors").is_file());
+    assert!(
+        pulled.join("config.toml").is_file(),
+        "the checkpoint carries the run's config"
+    );
 
     let exported = work.path().join("exported");
     let export = Command::new(&deploy)
@@ -99,6 +104,10 @@ fn student_of_a_local_run_is_pulled_exported_and_run() {
         String::from_utf8_lossy(&deployed.stderr)
     );
     assert!(stdout.contains("omnih2o"), "{stdout}");
+    assert!(
+        stdout.contains("settings of") && stdout.contains("config.toml"),
+        "deploy acts with the run's settings: {stdout}"
+    );
     assert!(recording.is_file());
     coordinator.kill9();
 }

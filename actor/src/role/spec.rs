@@ -24,19 +24,7 @@ pub fn env_spec(model: &RobotModel, config: &EnvConfig) -> Result<EnvSpec, Actor
             layout("critic", &teacher.critic),
             layout("student", &student.student),
         ],
-        command: Some(Layout {
-            name: "command".into(),
-            size: command.value_len() as u32,
-            slices: command
-                .elements
-                .iter()
-                .map(|e| LayoutSlice {
-                    name: e.name.clone(),
-                    offset: e.value_start as u32,
-                    len: e.value_len as u32,
-                })
-                .collect(),
-        }),
+        command: Some(layout("command", &command.value_layout())),
         action_size: model.num_joints() as u32,
         config_hash: env_spec_hash(config),
     })

@@ -32,53 +32,43 @@ fn root_rotation(m: &TrackingMetrics) -> f64 {
     (m.root_roll_rad + m.root_pitch_rad + m.root_yaw_rad) / 3.0
 }
 
+const UPPER_JOINT: Axis = Axis {
+    label: "upper joint",
+    error: |m| m.upper_joint_rad,
+};
+const LOWER_JOINT: Axis = Axis {
+    label: "lower joint",
+    error: |m| m.lower_joint_rad,
+};
+const GLOBAL_POSITION: Axis = Axis {
+    label: "global pos",
+    error: |m| m.g_mpjpe_mm,
+};
+const LOCAL_POSITION: Axis = Axis {
+    label: "local pos",
+    error: |m| m.mpjpe_mm,
+};
+const ROOT_VELOCITY: Axis = Axis {
+    label: "root vel",
+    error: |m| m.root_vel_m_per_s,
+};
+const ROOT_ROTATION: Axis = Axis {
+    label: "root rot",
+    error: root_rotation,
+};
+
 /// Figure 3's metrics: joints, global and local body positions, root velocity and rotation.
 const SPECIALIST_AXES: [Axis; 6] = [
-    Axis {
-        label: "upper joint",
-        error: |m| m.upper_joint_rad,
-    },
-    Axis {
-        label: "lower joint",
-        error: |m| m.lower_joint_rad,
-    },
-    Axis {
-        label: "global pos",
-        error: |m| m.g_mpjpe_mm,
-    },
-    Axis {
-        label: "local pos",
-        error: |m| m.mpjpe_mm,
-    },
-    Axis {
-        label: "root vel",
-        error: |m| m.root_vel_m_per_s,
-    },
-    Axis {
-        label: "root rot",
-        error: root_rotation,
-    },
+    UPPER_JOINT,
+    LOWER_JOINT,
+    GLOBAL_POSITION,
+    LOCAL_POSITION,
+    ROOT_VELOCITY,
+    ROOT_ROTATION,
 ];
 
 /// Figure 4's metrics: root orientation, upper joints, local and global body positions.
-const MULTIMODE_AXES: [Axis; 4] = [
-    Axis {
-        label: "root rot",
-        error: root_rotation,
-    },
-    Axis {
-        label: "upper joint",
-        error: |m| m.upper_joint_rad,
-    },
-    Axis {
-        label: "local pos",
-        error: |m| m.mpjpe_mm,
-    },
-    Axis {
-        label: "global pos",
-        error: |m| m.g_mpjpe_mm,
-    },
-];
+const MULTIMODE_AXES: [Axis; 4] = [ROOT_ROTATION, UPPER_JOINT, LOCAL_POSITION, GLOBAL_POSITION];
 
 /// One policy's metrics per mode (None where it has no evaluation of that mode).
 struct Series<'a> {

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
 use hover_learner::{Checkpoint, CheckpointManifest, DaggerDims, DaggerLearner, PpoDims, PpoLearner};
-use hover_proto::env_spec::ENV_SPEC_FILE;
+use hover_proto::env_spec::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_proto::trajectory::TrajectoryRequirements;
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
 use prost::Message;
@@ -193,6 +193,7 @@ fn upload(
         (LEARNER_TENSORS_FILE.to_string(), checkpoint.tensors.clone()),
         (POLICY_FILE.to_string(), policy),
         (ENV_SPEC_FILE.to_string(), context.shared.spec.encode_to_vec()),
+        (RUN_CONFIG_FILE.to_string(), context.config.to_toml()?.into_bytes()),
     ];
     let meta = CheckpointMeta {
         run: context.config.name.clone(),
