@@ -8,6 +8,7 @@
 //! - [`env_spec`]: the environment handshake (field-by-field diff, refusal naming each difference);
 //! - [`tensor`] and [`trajectory`]: packed f32 arrays and trajectory chunk validation;
 //! - [`credit`]: the actor-side window of in-flight trajectory chunks driven by the learner's acks;
+//! - [`tls`]: the TLS flags and PEM files of servers and clients, checked when read;
 //! - [`transport`]: server and client construction with limits, authentication and optional TLS.
 
 pub mod auth;
@@ -15,6 +16,7 @@ pub mod credit;
 pub mod env_spec;
 pub mod limits;
 pub mod tensor;
+pub mod tls;
 pub mod trajectory;
 pub mod transfer;
 pub mod transport;

@@ -4,10 +4,12 @@
 use std::time::Duration;
 
 use tonic::service::interceptor::InterceptedService;
-use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint, Identity, Server, ServerTlsConfig};
+use tonic::transport::{Channel, Endpoint, Server};
 
 use crate::auth::{AttachBearer, RequireBearer};
 use crate::limits::MessageLimits;
+pub use crate::tls::{ClientTls, ServerTls};
+use crate::tls::{error_chain, is_https, TlsError};
 use crate::v1::coordinator_client::CoordinatorClient;
 use crate::v1::coordinator_server::{Coordinator, CoordinatorServer};
 use crate::v1::learner_client::LearnerClient;
@@ -15,20 +17,6 @@ use crate::v1::learner_server::{Learner, LearnerServer};
 
 /// Default time allowed to establish a connection.
 pub const DEFAULT_CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
-
-/// Server certificate and private key (PEM).
-#[derive(Clone)]
-pub struct ServerTls {
-    pub cert_pem: Vec<u8>,
-    pub key_pem: Vec<u8>,
-}
-
-/// The certificate authority a client trusts (PEM) and the name the server's certificate must carry.
-#[derive(Debug, Clone)]
-pub struct ClientTls {
-    pub ca_pem: Vec<u8>,
-    pub domain: String,
-}
 
 /// A server or client that could not be set up or connect.
 #[derive(Debug, thiserror::Error)]
@@ -38,26 +26,30 @@ pub enum TransportError {
         endpoint: String,
         source: tonic::transport::Error,
     },
-    #[error("TLS configuration: {0}")]
+    #[error("TLS configuration: {}", error_chain(.0))]
     Tls(tonic::transport::Error),
-    #[error("connecting to {endpoint:?}: {source}")]
+    #[error(transparent)]
+    Settings(#[from] TlsError),
+    #[error("connecting to {endpoint}: {detail}{hint}")]
     Connect {
         endpoint: String,
-        source: tonic::transport::Error,
+        detail: String,
+        hint: &'static str,
     },
+}
+
+impl TransportError {
+    /// Settings that no retry can fix (a bad file, TLS asked for on an `http://` address).
+    pub fn is_settings(&self) -> bool {
+        matches!(self, TransportError::Settings(_))
+    }
 }
 
 /// A server builder, with TLS when `tls` is given.
 pub fn server_builder(tls: Option<&ServerTls>) -> Result<Server, TransportError> {
-    let builder = Server::builder();
     match tls {
-        None => Ok(builder),
-        Some(tls) => {
-            let identity = Identity::from_pem(&tls.cert_pem, &tls.key_pem);
-            builder
-                .tls_config(ServerTlsConfig::new().identity(identity))
-                .map_err(TransportError::Tls)
-        }
+        None => Ok(Server::builder()),
+        Some(tls) => tls.builder().map_err(TransportError::Tls),
     }
 }
 
@@ -88,7 +80,8 @@ pub fn learner_service<S: Learner>(
 /// A channel whose every request carries the bearer token.
 pub type AuthChannel = InterceptedService<Channel, AttachBearer>;
 
-/// Connects to `endpoint` (e.g. `http://127.0.0.1:50051`, or `https://...` with `tls`).
+/// Connects to `endpoint`: `http://HOST:PORT` in plain text, `https://HOST:PORT` with TLS, trusting
+/// `tls`'s CA (the webpki roots without one). `None` is [`ClientTls::default`].
 pub async fn connect(
     endpoint: &str,
     tls: Option<&ClientTls>,
@@ -101,16 +94,46 @@ pub async fn connect(
     let mut builder = Endpoint::from_shared(endpoint.to_string())
         .map_err(error)?
         .connect_timeout(connect_timeout);
-    if let Some(tls) = tls {
-        let config = ClientTlsConfig::new()
-            .ca_certificate(Certificate::from_pem(&tls.ca_pem))
-            .domain_name(&tls.domain);
+    if let Some(config) = tls.cloned().unwrap_or_default().config_for(endpoint)? {
         builder = builder.tls_config(config).map_err(TransportError::Tls)?;
     }
-    builder.connect().await.map_err(|source| TransportError::Connect {
-        endpoint: endpoint.to_string(),
-        source,
+    builder.connect().await.map_err(|source| {
+        let detail = error_chain(&source);
+        TransportError::Connect {
+            endpoint: endpoint.to_string(),
+            hint: connect_hint(endpoint, &detail),
+            detail,
+        }
     })
+}
+
+/// What to change when a connection fails for a TLS reason.
+fn connect_hint(endpoint: &str, detail: &str) -> &'static str {
+    if !is_https(endpoint) {
+        return "";
+    }
+    if detail.contains("certificate") || detail.contains("Certificate") {
+        "; the server's certificate is not trusted for this address: pass the CA that signed it with \
+         --tls-ca (HOVER_TLS_CA), or the name it carries with --tls-domain (HOVER_TLS_DOMAIN)"
+    } else if detail.contains("corrupt message") || detail.contains("InvalidContentType") {
+        "; the server does not speak TLS: use an http:// address"
+    } else {
+        ""
+    }
+}
+
+/// A hint for a call that failed on an `http://` address with an error a TLS server causes when it is
+/// spoken to in plain text (it drops the connection).
+pub fn plaintext_hint(endpoint: &str, status: &tonic::Status) -> &'static str {
+    let dropped = matches!(
+        status.code(),
+        tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Internal
+    );
+    if dropped && !is_https(endpoint) {
+        " (if the server uses TLS, use an https:// address and --tls-ca)"
+    } else {
+        ""
+    }
 }
 
 /// A coordinator client with the token attached and the size limits applied.

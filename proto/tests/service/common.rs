@@ -296,7 +296,7 @@ pub fn register_request(env_spec: EnvSpec) -> RegisterRequest {
 #[allow(dead_code)]
 pub fn client_tls(ca_pem: &str) -> ClientTls {
     ClientTls {
-        ca_pem: ca_pem.as_bytes().to_vec(),
-        domain: "localhost".to_string(),
+        ca_pem: Some(ca_pem.as_bytes().to_vec()),
+        domain: Some("localhost".to_string()),
     }
 }
