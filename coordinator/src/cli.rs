@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -73,6 +74,8 @@ pub struct ServeArgs {
     /// Environments of the evaluation phase.
     #[arg(long, env = "HOVER_EVAL_ENVS", default_value_t = 8)]
     pub eval_envs: usize,
+    #[command(flatten)]
+    pub tls: ServerTlsArgs,
 }
 
 #[derive(Debug, Args)]
@@ -96,15 +99,21 @@ pub struct RunArgs {
     /// Policy steps of the evaluation phase.
     #[arg(long, default_value_t = 500)]
     pub eval_steps: usize,
+    /// TLS on every connection: a self-signed certificate for 127.0.0.1 is written to the run
+    /// directory's `tls/` and every role serves or trusts it.
+    #[arg(long)]
+    pub tls: bool,
 }
 
 #[derive(Debug, Args, Clone)]
 pub struct RemoteArgs {
-    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    /// The coordinator, e.g. `http://127.0.0.1:50051`, or `https://…` when it serves TLS.
     #[arg(long, env = "HOVER_COORDINATOR", default_value = "http://127.0.0.1:50051")]
     pub coordinator: String,
     #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
     pub token: String,
+    #[command(flatten)]
+    pub tls: ClientTlsArgs,
 }
 
 #[derive(Debug, Subcommand)]

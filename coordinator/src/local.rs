@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
+use hover_proto::tls::ClientTlsArgs;
 use hover_proto::StatusRequest;
 
 use crate::cli::{RemoteArgs, RunArgs};
@@ -80,7 +81,12 @@ impl Role {
             .append(true)
             .open(&self.log)
             .with_context(|| format!("opening {}", self.log.display()))?;
-        let child = Command::new(&self.program)
+        let mut command = Command::new(&self.program);
+        // TLS is this run's choice, passed as flags; settings inherited from the shell would contradict it.
+        for variable in ["HOVER_TLS_CERT", "HOVER_TLS_KEY", "HOVER_TLS_CA", "HOVER_TLS_DOMAIN"] {
+            command.env_remove(variable);
+        }
+        let child = command
             .args(&self.args)
             .stdin(Stdio::null())
             .stdout(log.try_clone()?)
@@ -161,8 +167,27 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     std::fs::set_permissions(&token_file, std::os::unix::fs::PermissionsExt::from_mode(0o600))?;
     let coordinator_port = free_port()?;
     let learner_port = free_port()?;
-    let address = format!("http://127.0.0.1:{coordinator_port}");
     let s = |v: &str| v.to_string();
+    let certificate = if args.tls {
+        Some(crate::self_signed::write_self_signed(&args.run_dir.join("tls"))?)
+    } else {
+        None
+    };
+    let scheme = if certificate.is_some() { "https" } else { "http" };
+    let address = format!("{scheme}://127.0.0.1:{coordinator_port}");
+    // Servers get the certificate and key; every client trusts the certificate as its CA.
+    let (serve_tls, trust_tls) = match &certificate {
+        None => (vec![], vec![]),
+        Some(files) => (
+            vec![
+                s("--tls-cert"),
+                files.cert.display().to_string(),
+                s("--tls-key"),
+                files.key.display().to_string(),
+            ],
+            vec![s("--tls-ca"), files.cert.display().to_string()],
+        ),
+    };
     let mut coordinator = role(
         "coordinator",
         &hover,
@@ -179,7 +204,10 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             token.clone(),
             s("--eval-steps"),
             args.eval_steps.to_string(),
-        ],
+        ]
+        .into_iter()
+        .chain(serve_tls.iter().cloned())
+        .collect(),
         &logs,
     );
     let learner = role(
@@ -196,7 +224,11 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             args.run_dir.join("learner").display().to_string(),
             s("--instance-id"),
             s("learner"),
-        ],
+        ]
+        .into_iter()
+        .chain(serve_tls.iter().cloned())
+        .chain(trust_tls.iter().cloned())
+        .collect(),
         &logs,
     );
     let mut workers = vec![learner];
@@ -209,6 +241,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             s("--instance-id"),
             format!("local-actor-{index}"),
         ];
+        actor_args.extend(trust_tls.iter().cloned());
         if let Some(n) = args.num_envs {
             actor_args.extend([s("--num-envs"), n.to_string()]);
         }
@@ -219,12 +252,26 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         worker.start()?;
     }
     println!(
-        "hover: coordinator on {address}, learner on 127.0.0.1:{learner_port}, {} actor(s); logs in {}; token in {}",
+        "hover: coordinator on {address}, learner on {scheme}://127.0.0.1:{learner_port}, {} actor(s); logs in {}; token in {}",
         args.actors,
         logs.display(),
         token_file.display()
     );
-    let result = supervise(&address, &token, &mut coordinator, &mut workers);
+    if let Some(files) = &certificate {
+        println!(
+            "hover: TLS on every connection; clients trust {} (--tls-ca)",
+            files.cert.display()
+        );
+    }
+    let remote = RemoteArgs {
+        coordinator: address.clone(),
+        token: token.clone(),
+        tls: ClientTlsArgs {
+            tls_ca: certificate.as_ref().map(|files| files.cert.clone()),
+            tls_domain: None,
+        },
+    };
+    let result = supervise(&remote, &mut coordinator, &mut workers);
     for worker in &mut workers {
         worker.stop(Duration::from_secs(5));
     }
@@ -235,12 +282,8 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     result
 }
 
-fn supervise(address: &str, token: &str, coordinator: &mut Role, workers: &mut [Role]) -> Result<()> {
+fn supervise(remote: &RemoteArgs, coordinator: &mut Role, workers: &mut [Role]) -> Result<()> {
     let runtime = runtime()?;
-    let remote = RemoteArgs {
-        coordinator: address.to_string(),
-        token: token.to_string(),
-    };
     let mut progress = RunProgress::new();
     let mut completed_at: Option<Instant> = None;
     while !STOP.load(Ordering::SeqCst) {
@@ -250,7 +293,7 @@ fn supervise(address: &str, token: &str, coordinator: &mut Role, workers: &mut [
             worker.supervise()?;
         }
         let status = runtime.block_on(async {
-            let mut client = client(&remote).await.ok()?;
+            let mut client = client(remote).await.ok()?;
             client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
         });
         if let Some(reply) = status {

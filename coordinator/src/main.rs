@@ -4,6 +4,7 @@ mod cli;
 mod eval_cli;
 mod local;
 mod remote;
+mod self_signed;
 
 use std::path::Path;
 
@@ -48,6 +49,7 @@ fn serve(args: &ServeArgs) -> Result<()> {
         evaluation_steps: args.eval_steps,
         evaluation_envs: args.eval_envs,
         limits: hover_proto::limits::MessageLimits::default(),
+        tls: args.tls.load()?,
     };
     remote::runtime()?.block_on(hover_coordinator::runtime::serve(options))?;
     Ok(())

@@ -24,7 +24,8 @@ pub fn runtime() -> Result<tokio::runtime::Runtime> {
 }
 
 pub async fn client(args: &RemoteArgs) -> Result<CoordinatorClient<AuthChannel>> {
-    let channel = transport::connect(&args.coordinator, None, Duration::from_secs(5)).await?;
+    let tls = args.tls.load()?;
+    let channel = transport::connect(&args.coordinator, Some(&tls), Duration::from_secs(5)).await?;
     Ok(transport::coordinator_client(
         channel,
         AttachBearer::new(&args.token)?,
@@ -32,8 +33,14 @@ pub async fn client(args: &RemoteArgs) -> Result<CoordinatorClient<AuthChannel>>
     ))
 }
 
-fn rpc_error(call: &str, status: tonic::Status) -> anyhow::Error {
-    anyhow::anyhow!("{call}: {} ({:?})", status.message(), status.code())
+fn rpc_error(args: &RemoteArgs, call: &str, status: tonic::Status) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{call} at {}: {} ({:?}){}",
+        args.coordinator,
+        status.message(),
+        status.code(),
+        transport::plaintext_hint(&args.coordinator, &status)
+    )
 }
 
 /// One line per fact of the run.
@@ -88,7 +95,7 @@ pub fn status(args: &RemoteArgs) -> Result<()> {
             .await?
             .status(StatusRequest {})
             .await
-            .map_err(|s| rpc_error("Status", s))?;
+            .map_err(|s| rpc_error(args, "Status", s))?;
         print!("{}", describe(reply.get_ref()));
         Ok(())
     })
@@ -161,7 +168,7 @@ pub fn watch(args: &RemoteArgs) -> Result<()> {
             let reply = client
                 .status(StatusRequest {})
                 .await
-                .map_err(|s| rpc_error("Status", s))?
+                .map_err(|s| rpc_error(args, "Status", s))?
                 .into_inner();
             if progress.show(&reply) {
                 print!("{}", describe(&reply));
@@ -178,7 +185,7 @@ pub fn phase(args: &RemoteArgs, action: PhaseControl) -> Result<()> {
             .await?
             .control_phase(ControlPhaseRequest { action: action as i32 })
             .await
-            .map_err(|s| rpc_error("ControlPhase", s))?
+            .map_err(|s| rpc_error(args, "ControlPhase", s))?
             .into_inner();
         let phase = state.phase.clone().unwrap_or_default();
         println!(
@@ -200,7 +207,7 @@ pub fn list(args: &RemoteArgs) -> Result<()> {
             .await?
             .list_checkpoints(ListCheckpointsRequest::default())
             .await
-            .map_err(|s| rpc_error("ListCheckpoints", s))?
+            .map_err(|s| rpc_error(args, "ListCheckpoints", s))?
             .into_inner();
         println!(
             "{:<40} {:<12} {:>9} {:>12} {:>9}  sha256",
@@ -227,7 +234,7 @@ pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
                 id: id.unwrap_or_default().to_string(),
             })
             .await
-            .map_err(|s| rpc_error("PullCheckpoint", s))?
+            .map_err(|s| rpc_error(args, "PullCheckpoint", s))?
             .into_inner();
         let done = reassemble::<CheckpointChunk, _>(stream, MAX_CHECKPOINT_BYTES)
             .await

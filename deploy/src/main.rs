@@ -23,7 +23,8 @@ use hover_deploy::safety::SafetyConfig;
 use hover_deploy::sim_robot::{SimRobot, StampClock};
 use hover_deploy::teleop::{Clock, TeleopService};
 use hover_deploy::timeline::Timeline;
-use hover_proto::transport::{connect, DEFAULT_CONNECT_TIMEOUT};
+use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
+use hover_proto::transport::{connect, server_builder, DEFAULT_CONNECT_TIMEOUT};
 
 #[derive(Parser)]
 #[command(name = "hover-deploy", version, about)]
@@ -45,7 +46,7 @@ enum Command {
 
 #[derive(clap::Args)]
 struct PullArgs {
-    /// The coordinator's address, e.g. `http://10.0.0.2:50051`.
+    /// The coordinator's address, e.g. `http://10.0.0.2:50051`, or `https://…` when it serves TLS.
     #[arg(long)]
     coordinator: String,
     /// The run whose checkpoint to pull.
@@ -63,6 +64,8 @@ struct PullArgs {
     /// The largest checkpoint accepted, in MiB.
     #[arg(long, default_value_t = 1024)]
     max_mib: u64,
+    #[command(flatten)]
+    tls: ClientTlsArgs,
 }
 
 #[derive(clap::Args)]
@@ -111,6 +114,9 @@ struct RunArgs {
     /// of the clip; needs `--realtime`. The clip's first frame is still the starting pose.
     #[arg(long)]
     teleop_listen: Option<std::net::SocketAddr>,
+    // TLS of the teleoperation stream (with --teleop-listen).
+    #[command(flatten)]
+    teleop_tls: ServerTlsArgs,
 }
 
 fn main() -> Result<()> {
@@ -130,8 +136,9 @@ fn pull(args: PullArgs) -> Result<()> {
         max_bytes: args.max_mib << 20,
     };
     let expected = deployment_env_spec(&RobotModel::h1());
+    let tls = args.tls.load()?;
     let pulled = runtime.block_on(async {
-        let channel = connect(&args.coordinator, None, DEFAULT_CONNECT_TIMEOUT).await?;
+        let channel = connect(&args.coordinator, Some(&tls), DEFAULT_CONNECT_TIMEOUT).await?;
         anyhow::Ok(pull_checkpoint(channel, &args.token, &request, &expected).await?)
     })?;
     println!(
@@ -228,6 +235,10 @@ fn run(args: RunArgs) -> Result<()> {
     if args.teleop_listen.is_some() && !args.realtime {
         bail!("--teleop-listen needs --realtime: a teleoperator's commands arrive on the wall clock");
     }
+    let teleop_tls = args.teleop_tls.load()?;
+    if teleop_tls.is_some() && args.teleop_listen.is_none() {
+        bail!("--tls-cert and --tls-key secure the teleoperation stream: give --teleop-listen too");
+    }
     let layout = runtime.command_layout().clone();
     let mut clip_source = ClipPlayer::new(clip.clone(), layout.clone());
     let mut evaluation = ClipPlayer::new(clip, layout.clone());
@@ -265,11 +276,12 @@ fn run(args: RunArgs) -> Result<()> {
                 .enable_all()
                 .build()?;
             server.spawn(
-                tonic::transport::Server::builder()
+                server_builder(teleop_tls.as_ref())?
                     .add_service(service.into_server())
                     .serve(address),
             );
-            println!("teleoperation stream served at {address}");
+            let scheme = if teleop_tls.is_some() { "https" } else { "http" };
+            println!("teleoperation stream served at {scheme}://{address}");
             runtime.run(&mut robot, &mut teleop, &timeline, recorder.as_mut(), None, clock)?
         }
         _ => runtime.run(

@@ -24,7 +24,11 @@ pub enum TlsError {
     #[error("{} holds no PEM private key (PKCS#8, PKCS#1 or SEC1)", path.display())]
     NoPrivateKey { path: PathBuf },
     #[error("certificate {} and key {} refused: {detail}", cert.display(), key.display())]
-    ServerIdentity { cert: PathBuf, key: PathBuf, detail: String },
+    ServerIdentity {
+        cert: PathBuf,
+        key: PathBuf,
+        detail: String,
+    },
     #[error("CA certificate {} refused: {detail}", path.display())]
     Authority { path: PathBuf, detail: String },
     #[error("--tls-cert (HOVER_TLS_CERT) is given without --tls-key (HOVER_TLS_KEY): give both or neither")]
@@ -287,8 +291,14 @@ mod tests {
         let f = files();
         let cases = [
             (ServerTls::from_files(&f.missing, &f.key), "missing.pem"),
-            (ServerTls::from_files(&f.garbage, &f.key), "garbage.pem holds no PEM certificate"),
-            (ServerTls::from_files(&f.cert, &f.cert), "cert.pem holds no PEM private key"),
+            (
+                ServerTls::from_files(&f.garbage, &f.key),
+                "garbage.pem holds no PEM certificate",
+            ),
+            (
+                ServerTls::from_files(&f.cert, &f.cert),
+                "cert.pem holds no PEM private key",
+            ),
             (ServerTls::from_files(&f.cert, &f.other_key), "other_key.pem refused"),
         ];
         for (result, expected) in cases {

@@ -8,8 +8,8 @@ use tonic::transport::{Channel, Endpoint, Server};
 
 use crate::auth::{AttachBearer, RequireBearer};
 use crate::limits::MessageLimits;
-pub use crate::tls::{ClientTls, ServerTls};
 use crate::tls::{error_chain, is_https, TlsError};
+pub use crate::tls::{ClientTls, ServerTls};
 use crate::v1::coordinator_client::CoordinatorClient;
 use crate::v1::coordinator_server::{Coordinator, CoordinatorServer};
 use crate::v1::learner_client::LearnerClient;

@@ -1,5 +1,6 @@
 //! Helpers for the multi-process tests: the role binaries next to the test executable, free loopback
-//! ports, child processes that are killed when dropped, and a client for the coordinator's status.
+//! ports, child processes that are killed when dropped, a self-signed certificate for runs with TLS, and a
+//! client for the coordinator's status.
 //!
 //! The binaries are `target/<profile>/{hover, hover-learner, hover-actor, hover-deploy}`; `cargo test --workspace`
 //! builds them, and a test that cannot find one fails saying how to build it.
@@ -11,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use hover_proto::auth::AttachBearer;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transport;
+use hover_proto::transport::{self, ClientTls};
 use hover_proto::{RunStatus, StatusReply, StatusRequest};
 
 pub const TOKEN: &str = "test-token";
@@ -149,6 +150,31 @@ impl Drop for Process {
     }
 }
 
+/// A certificate for 127.0.0.1, self-signed (so it is also the CA clients trust), and its key, as files.
+pub struct TestCertificate {
+    pub cert: PathBuf,
+    pub key: PathBuf,
+}
+
+impl TestCertificate {
+    /// Generates one into `dir`.
+    pub fn generate(dir: &Path) -> TestCertificate {
+        let certified = rcgen::generate_simple_self_signed(vec!["127.0.0.1".to_string()]).expect("a certificate");
+        let files = TestCertificate {
+            cert: dir.join("cert.pem"),
+            key: dir.join("key.pem"),
+        };
+        std::fs::write(&files.cert, certified.cert.pem()).expect("certificate file");
+        std::fs::write(&files.key, certified.signing_key.serialize_pem()).expect("key file");
+        files
+    }
+
+    /// What a client that trusts this certificate uses.
+    pub fn client_tls(&self) -> ClientTls {
+        ClientTls::from_options(Some(&self.cert), None).expect("the generated certificate reads back")
+    }
+}
+
 /// A run on loopback: run directory, config, ports, and the role processes started so far.
 pub struct LocalRun {
     pub dir: tempfile::TempDir,
@@ -156,6 +182,8 @@ pub struct LocalRun {
     pub learner_port: u16,
     pub processes: Vec<Process>,
     pub eval_steps: usize,
+    /// Every role serves or trusts this certificate when set (see [`LocalRun::with_tls`]).
+    pub tls: Option<TestCertificate>,
 }
 
 impl LocalRun {
@@ -169,7 +197,39 @@ impl LocalRun {
             learner_port: free_port(),
             processes: Vec::new(),
             eval_steps: 20,
+            tls: None,
         }
+    }
+
+    /// A run whose every connection is TLS, with a certificate generated into the run's directory.
+    pub fn with_tls(config: &str) -> LocalRun {
+        let mut run = LocalRun::new(config);
+        run.tls = Some(TestCertificate::generate(run.dir.path()));
+        run
+    }
+
+    /// What the run's clients trust: the run's certificate, or nothing (plain text).
+    pub fn client_tls(&self) -> ClientTls {
+        self.tls.as_ref().map(TestCertificate::client_tls).unwrap_or_default()
+    }
+
+    /// `--tls-cert C --tls-key K` for a server of this run, when it uses TLS.
+    fn serve_tls_args(&self) -> Vec<String> {
+        self.tls.as_ref().map_or(vec![], |t| {
+            vec![
+                "--tls-cert".into(),
+                t.cert.display().to_string(),
+                "--tls-key".into(),
+                t.key.display().to_string(),
+            ]
+        })
+    }
+
+    /// `--tls-ca C` for a client of this run, when it uses TLS.
+    pub fn trust_tls_args(&self) -> Vec<String> {
+        self.tls
+            .as_ref()
+            .map_or(vec![], |t| vec!["--tls-ca".into(), t.cert.display().to_string()])
     }
 
     pub fn run_dir(&self) -> PathBuf {
@@ -177,7 +237,8 @@ impl LocalRun {
     }
 
     pub fn address(&self) -> String {
-        format!("http://127.0.0.1:{}", self.coordinator_port)
+        let scheme = if self.tls.is_some() { "https" } else { "http" };
+        format!("{scheme}://127.0.0.1:{}", self.coordinator_port)
     }
 
     fn logs(&self) -> PathBuf {
@@ -204,7 +265,9 @@ impl LocalRun {
             "2",
         ]
         .map(String::from)
-        .to_vec();
+        .into_iter()
+        .chain(self.serve_tls_args())
+        .collect();
         Process::spawn("coordinator", &binary("hover"), &args, &self.logs())
     }
 
@@ -222,7 +285,10 @@ impl LocalRun {
             "learner",
         ]
         .map(String::from)
-        .to_vec();
+        .into_iter()
+        .chain(self.serve_tls_args())
+        .chain(self.trust_tls_args())
+        .collect();
         Process::spawn("learner", &binary("hover-learner"), &args, &self.logs())
     }
 
@@ -236,7 +302,9 @@ impl LocalRun {
             &format!("test-actor-{index}"),
         ]
         .map(String::from)
-        .to_vec();
+        .into_iter()
+        .chain(self.trust_tls_args())
+        .collect();
         Process::spawn(&format!("actor-{index}"), &binary("hover-actor"), &args, &self.logs())
     }
 
@@ -258,12 +326,19 @@ impl LocalRun {
 
 /// The coordinator's status, or `None` while it cannot be reached.
 pub fn status(address: &str) -> Option<StatusReply> {
+    status_with(address, &ClientTls::default())
+}
+
+/// The coordinator's status over a connection checked with `tls` (`https://` addresses).
+pub fn status_with(address: &str, tls: &ClientTls) -> Option<StatusReply> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .ok()?;
     runtime.block_on(async {
-        let channel = transport::connect(address, None, Duration::from_secs(2)).await.ok()?;
+        let channel = transport::connect(address, Some(tls), Duration::from_secs(2))
+            .await
+            .ok()?;
         let mut client =
             transport::coordinator_client(channel, AttachBearer::new(TOKEN).ok()?, MessageLimits::default());
         client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
@@ -271,10 +346,20 @@ pub fn status(address: &str) -> Option<StatusReply> {
 }
 
 /// Polls the status until `done` holds; `None` after `timeout`.
-pub fn wait_for(address: &str, timeout: Duration, mut done: impl FnMut(&StatusReply) -> bool) -> Option<StatusReply> {
+pub fn wait_for(address: &str, timeout: Duration, done: impl FnMut(&StatusReply) -> bool) -> Option<StatusReply> {
+    wait_for_with(address, &ClientTls::default(), timeout, done)
+}
+
+/// [`wait_for`] over connections checked with `tls`.
+pub fn wait_for_with(
+    address: &str,
+    tls: &ClientTls,
+    timeout: Duration,
+    mut done: impl FnMut(&StatusReply) -> bool,
+) -> Option<StatusReply> {
     let deadline = Instant::now() + timeout;
     while Instant::now() < deadline {
-        if let Some(reply) = status(address) {
+        if let Some(reply) = status_with(address, tls) {
             if done(&reply) {
                 return Some(reply);
             }

@@ -4,6 +4,7 @@
 use clap::Parser;
 use hover_actor::role::{run_actor, ActorOptions};
 use hover_proto::limits::MessageLimits;
+use hover_proto::tls::ClientTlsArgs;
 
 #[derive(Parser)]
 #[command(
@@ -11,7 +12,7 @@ use hover_proto::limits::MessageLimits;
     about = "HOVER rollout actor: steps environments and streams trajectories to the learner"
 )]
 struct Cli {
-    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    /// The coordinator, e.g. `http://127.0.0.1:50051`, or `https://…` when it serves TLS.
     #[arg(long, env = "HOVER_COORDINATOR")]
     coordinator: String,
     /// The run's shared bearer token.
@@ -26,6 +27,9 @@ struct Cli {
     /// Largest gRPC message in either direction (bytes).
     #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
     max_message_bytes: usize,
+    // Used for the coordinator and for the learner address it hands out.
+    #[command(flatten)]
+    tls: ClientTlsArgs,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -40,7 +44,7 @@ fn main() -> anyhow::Result<()> {
         instance_id,
         num_envs: cli.num_envs,
         limits: MessageLimits::symmetric(cli.max_message_bytes)?,
-        tls: None,
+        tls: cli.tls.load()?,
     };
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
     runtime.block_on(run_actor(options))?;

@@ -41,8 +41,13 @@ pub enum ActorError {
 }
 
 impl ActorError {
-    /// Errors that retrying cannot fix (a refusal at registration, a bad config): the process exits.
+    /// Errors that retrying cannot fix (a refusal at registration, a bad config, TLS settings that do not
+    /// fit an address): the process exits.
     pub fn is_fatal(&self) -> bool {
-        matches!(self, ActorError::Refused(_) | ActorError::Config(_))
+        match self {
+            ActorError::Refused(_) | ActorError::Config(_) => true,
+            ActorError::Transport(error) => error.is_settings(),
+            _ => false,
+        }
     }
 }

@@ -44,7 +44,8 @@ pub struct ActorOptions {
     /// Environments of this actor; the run config's `env.num_envs` when `None`.
     pub num_envs: Option<usize>,
     pub limits: MessageLimits,
-    pub tls: Option<ClientTls>,
+    /// What the coordinator's and the learner's certificates are checked against (`https://` addresses).
+    pub tls: ClientTls,
 }
 
 /// What the actor measured, reported in heartbeats.
@@ -109,7 +110,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
     let auth = AttachBearer::new(&options.token).map_err(|e| ActorError::Refused(e.to_string()))?;
     let channel = transport::connect(
         &options.coordinator,
-        options.tls.as_ref(),
+        Some(&options.tls),
         transport::DEFAULT_CONNECT_TIMEOUT,
     )
     .await?;
@@ -272,8 +273,7 @@ struct HeldPolicy {
 impl PhaseRun<'_> {
     /// Rolls out until the run's epoch or status changes (Ok) or the learner fails (Err).
     async fn run(&self, learner: &str, run: &mut watch::Receiver<(RunState, String)>) -> Result<(), ActorError> {
-        let channel =
-            transport::connect(learner, self.options.tls.as_ref(), transport::DEFAULT_CONNECT_TIMEOUT).await?;
+        let channel = transport::connect(learner, Some(&self.options.tls), transport::DEFAULT_CONNECT_TIMEOUT).await?;
         let mut client = transport::learner_client(channel, self.auth.clone(), self.options.limits);
         let mut held = pull_policy(&mut client).await?;
         let mut env_config = self.config.env.clone();

@@ -11,7 +11,7 @@ use hover_actor::role::{env_spec, RolloutConfig};
 use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transport;
+use hover_proto::transport::{self, ServerTls};
 use hover_proto::CheckpointMeta;
 use tokio_stream::wrappers::TcpListenerStream;
 
@@ -38,6 +38,8 @@ pub struct ServeOptions {
     pub evaluation_steps: usize,
     pub evaluation_envs: usize,
     pub limits: MessageLimits,
+    /// Serve TLS with this certificate and key; plain text when `None`.
+    pub tls: Option<ServerTls>,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RuntimeError + '_ {
@@ -114,10 +116,11 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
     let bound = listener.local_addr().map_err(io(Path::new("listener")))?;
     let auth = RequireBearer::new(&options.token).map_err(|e| RuntimeError::Serve(e.to_string()))?;
     let service = transport::coordinator_service(CoordinatorService { run: run.clone() }, auth, options.limits);
-    let server = transport::server_builder(None)?
+    let server = transport::server_builder(options.tls.as_ref())?
         .add_service(service)
         .serve_with_incoming(TcpListenerStream::new(listener));
-    println!("coordinator: listening on {bound}");
+    let scheme = if options.tls.is_some() { "https" } else { "http" };
+    println!("coordinator: listening on {bound} ({scheme})");
     let ticker = tokio::spawn(pipeline(run, options.evaluation_steps, options.evaluation_envs));
     let result = server.await.map_err(|e| RuntimeError::Serve(e.to_string()));
     ticker.abort();

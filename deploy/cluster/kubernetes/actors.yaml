@@ -23,5 +23,12 @@ spec:
               valueFrom: {fieldRef: {fieldPath: metadata.name}}
             - name: HOVER_TOKEN
               valueFrom: {secretKeyRef: {name: hover-token, key: token}}
+            # TLS (README.md): https:// in HOVER_COORDINATOR; the CA checks the coordinator and the learner.
+            # - {name: HOVER_TLS_CA, value: /tls/ca.crt}
           resources:
             requests: {cpu: "8"}
+          # volumeMounts:
+          #   - {name: tls, mountPath: /tls, readOnly: true}
+      # volumes:
+      #   - name: tls
+      #     secret: {secretName: hover-tls}

@@ -34,16 +34,22 @@ spec:
             - {name: HOVER_LISTEN, value: "0.0.0.0:50051"}
             - name: HOVER_TOKEN
               valueFrom: {secretKeyRef: {name: hover-token, key: token}}
+            # TLS (README.md): serve the certificate of the `hover-tls` secret.
+            # - {name: HOVER_TLS_CERT, value: /tls/tls.crt}
+            # - {name: HOVER_TLS_KEY, value: /tls/tls.key}
           ports:
             - containerPort: 50051
           volumeMounts:
             - {name: run, mountPath: /run/hover}
             - {name: config, mountPath: /config}
+            # - {name: tls, mountPath: /tls, readOnly: true}
       volumes:
         - name: run
           persistentVolumeClaim: {claimName: hover-run}
         - name: config
           configMap: {name: hover-run-config}
+        # - name: tls
+        #   secret: {secretName: hover-tls}
 ---
 apiVersion: v1
 kind: Service

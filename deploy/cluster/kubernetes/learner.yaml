@@ -26,11 +26,21 @@ spec:
             - {name: HOVER_INSTANCE_ID, value: learner}
             - name: HOVER_TOKEN
               valueFrom: {secretKeyRef: {name: hover-token, key: token}}
+            # TLS (README.md): https:// in HOVER_COORDINATOR and HOVER_LEARNER_ADVERTISE, the certificate
+            # served to the actors, and the CA the coordinator's certificate is checked against.
+            # - {name: HOVER_TLS_CERT, value: /tls/tls.crt}
+            # - {name: HOVER_TLS_KEY, value: /tls/tls.key}
+            # - {name: HOVER_TLS_CA, value: /tls/ca.crt}
           ports:
             - containerPort: 50052
           resources:
             limits:
               nvidia.com/gpu: 1
+          # volumeMounts:
+          #   - {name: tls, mountPath: /tls, readOnly: true}
+      # volumes:
+      #   - name: tls
+      #     secret: {secretName: hover-tls}
 ---
 apiVersion: v1
 kind: Service

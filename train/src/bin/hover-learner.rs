@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use hover_proto::limits::MessageLimits;
+use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
 use hover_train::role::{run_learner, LearnerOptions};
 
 #[derive(Parser)]
@@ -14,7 +15,7 @@ use hover_train::role::{run_learner, LearnerOptions};
     about = "HOVER learner: trains on the actors' trajectories and publishes policies"
 )]
 struct Cli {
-    /// The coordinator, e.g. `http://127.0.0.1:50051`.
+    /// The coordinator, e.g. `http://127.0.0.1:50051`, or `https://…` when it serves TLS.
     #[arg(long, env = "HOVER_COORDINATOR")]
     coordinator: String,
     /// The run's shared bearer token.
@@ -23,7 +24,7 @@ struct Cli {
     /// Where the learner service listens.
     #[arg(long, env = "HOVER_LEARNER_LISTEN", default_value = "0.0.0.0:50052")]
     listen: SocketAddr,
-    /// The address actors are given (default: `http://` and the listen address).
+    /// The address actors are given (default: `http://` and the listen address, `https://` with --tls-cert).
     #[arg(long, env = "HOVER_LEARNER_ADVERTISE")]
     advertise: Option<String>,
     /// Where curves and the resolved config are written.
@@ -38,6 +39,10 @@ struct Cli {
     /// Largest gRPC message in either direction (bytes).
     #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
     max_message_bytes: usize,
+    #[command(flatten)]
+    server_tls: ServerTlsArgs,
+    #[command(flatten)]
+    client_tls: ClientTlsArgs,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -47,6 +52,8 @@ fn main() -> anyhow::Result<()> {
         token: cli.token,
         listen: cli.listen,
         advertise: cli.advertise,
+        server_tls: cli.server_tls.load()?,
+        client_tls: cli.client_tls.load()?,
         out: cli.out,
         instance_id: cli
             .instance_id

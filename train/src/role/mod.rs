@@ -20,7 +20,7 @@ use hover_actor::role::env_spec;
 use hover_core::robot::RobotModel;
 use hover_proto::auth::{AttachBearer, RequireBearer};
 use hover_proto::limits::MessageLimits;
-use hover_proto::transport::{self};
+use hover_proto::transport::{self, ClientTls, ServerTls};
 use hover_proto::{RunConfigRequest, RunState};
 use tokio::sync::{mpsc, watch};
 use tokio_stream::wrappers::TcpListenerStream;
@@ -38,8 +38,12 @@ pub struct LearnerOptions {
     pub token: String,
     /// Where the learner service listens (port 0 picks a free one).
     pub listen: SocketAddr,
-    /// The address actors are told (default: `http://<listen address>`).
+    /// The address actors are told (default: `http://<listen address>`, `https://` with TLS).
     pub advertise: Option<String>,
+    /// Serve the actors TLS with this certificate and key; plain text when `None`.
+    pub server_tls: Option<ServerTls>,
+    /// What the coordinator's certificate is checked against (an `https://` coordinator address).
+    pub client_tls: ClientTls,
     /// Where curves and the resolved config are written.
     pub out: PathBuf,
     pub instance_id: String,
@@ -126,7 +130,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         address: options.listen,
         source,
     })?;
-    let advertise = options.advertise.clone().unwrap_or_else(|| format!("http://{bound}"));
+    let advertise = advertised_address(options.advertise.as_deref(), bound, options.server_tls.is_some())?;
     let (chunk_tx, chunk_rx) = mpsc::channel(2 * CREDIT as usize);
     let shared = Arc::new(service::Shared {
         spec: spec.clone(),
@@ -144,7 +148,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         RequireBearer::new(&options.token).map_err(|e| RoleError::Refused(e.to_string()))?,
         options.limits,
     );
-    let server = transport::server_builder(None)?
+    let server = transport::server_builder(options.server_tls.as_ref())?
         .add_service(service)
         .serve_with_incoming(TcpListenerStream::new(listener));
     let server = tokio::spawn(server);
@@ -187,8 +191,15 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
 async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Result<link::Client, RoleError> {
     let mut delay = std::time::Duration::from_millis(200);
     loop {
-        match transport::connect(&options.coordinator, None, transport::DEFAULT_CONNECT_TIMEOUT).await {
+        match transport::connect(
+            &options.coordinator,
+            Some(&options.client_tls),
+            transport::DEFAULT_CONNECT_TIMEOUT,
+        )
+        .await
+        {
             Ok(channel) => return Ok(transport::coordinator_client(channel, auth.clone(), options.limits)),
+            Err(error) if error.is_settings() => return Err(error.into()),
             Err(error) => {
                 println!(
                     "learner: coordinator at {}: {error}; retrying in {delay:?}",
@@ -198,6 +209,20 @@ async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Re
                 delay = (delay * 2).min(std::time::Duration::from_secs(5));
             }
         }
+    }
+}
+
+/// The address the actors are given: `--advertise`, whose scheme must say whether this learner serves TLS,
+/// or the bound address under the scheme it serves.
+fn advertised_address(given: Option<&str>, bound: SocketAddr, tls: bool) -> Result<String, RoleError> {
+    let scheme = if tls { "https" } else { "http" };
+    match given {
+        None => Ok(format!("{scheme}://{bound}")),
+        Some(address) if hover_proto::tls::is_https(address) == tls => Ok(address.to_string()),
+        Some(address) => Err(RoleError::Protocol(format!(
+            "--advertise {address}: this learner serves {}, so the address actors are given must start with {scheme}://",
+            if tls { "TLS (--tls-cert)" } else { "plain text (no --tls-cert)" }
+        ))),
     }
 }
 

@@ -1,0 +1,37 @@
+//! A tiny run goes through every phase with every connection on TLS: the coordinator and the learner
+//! serve a certificate, the learner advertises an `https://` address, and every client trusts the
+//! certificate through `--tls-ca`.
+
+use std::time::Duration;
+
+use hover_proto::RunStatus;
+use hover_tests::{run_status, wait_for_with, LocalRun, TINY_CONFIG};
+
+#[test]
+fn tiny_run_completes_with_tls_on_every_connection() {
+    let run = LocalRun::with_tls(TINY_CONFIG);
+    let mut coordinator = run.coordinator();
+    let mut learner = run.learner();
+    let mut actor = run.actor(0);
+    let done = wait_for_with(&run.address(), &run.client_tls(), Duration::from_secs(150), |s| {
+        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
+    });
+    let logs = run.logs_text();
+    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
+    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    for process in [&mut learner, &mut actor] {
+        let status = process.wait_exit(Duration::from_secs(15));
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "{} did not exit cleanly: {status:?}{logs}",
+            process.name
+        );
+    }
+    coordinator.kill9();
+    let learner_log = learner.log_text();
+    assert!(
+        learner_log.contains(&format!("advertised as https://127.0.0.1:{}", run.learner_port)),
+        "{learner_log}"
+    );
+    assert!(coordinator.log_text().contains("(https)"), "{}", coordinator.log_text());
+}
