@@ -127,7 +127,7 @@ fn connect_hint(endpoint: &str, detail: &str) -> &'static str {
 pub fn plaintext_hint(endpoint: &str, status: &tonic::Status) -> &'static str {
     let dropped = matches!(
         status.code(),
-        tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Internal
+        tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Internal | tonic::Code::Cancelled
     );
     if dropped && !is_https(endpoint) {
         " (if the server uses TLS, use an https:// address and --tls-ca)"
