@@ -6,6 +6,7 @@ pub mod math;
 pub mod metrics;
 pub mod motion;
 pub mod obs;
+pub mod overrides;
 pub mod policy;
 pub mod randomization;
 pub mod reward;

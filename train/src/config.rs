@@ -5,6 +5,7 @@ use std::path::Path;
 
 use hover_actor::env::EnvConfig;
 pub use hover_core::motion::MotionSource;
+use hover_core::overrides::{apply_overrides, OverrideError};
 pub use hover_core::schedule::Schedule;
 use hover_learner::{DaggerConfig, PpoConfig};
 use serde::{Deserialize, Serialize};
@@ -55,27 +56,35 @@ impl RunConfig {
         RunConfig::parse(&text, &file, overrides)
     }
 
-    /// Parses TOML `text` (named `file` in errors), applies `key=value` overrides, and validates.
+    /// Parses TOML `text` (named `file` in errors), applies `key=value` overrides, and validates; an
+    /// error caused by an override names it.
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<RunConfig, TrainError> {
-        let file = file.to_string();
-        let mut value: toml::Table = toml::from_str(text).map_err(|e| TrainError::Config {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        for o in overrides {
-            apply_override(&mut value, o).map_err(|message| TrainError::Config {
-                file: "--set".into(),
-                message,
-            })?;
+        let in_file = |message| TrainError::Config {
+            file: file.to_string(),
+            message,
+        };
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| in_file(e.to_string()))?;
+        let base = table.clone();
+        let check = |t: &toml::Table| RunConfig::from_table(t.clone()).map(|_| ());
+        if let Err(error) = apply_overrides(&mut table, overrides, check) {
+            // A file that is refused by itself is the file's error, unless an override mends it.
+            return Err(match (error, RunConfig::from_table(base)) {
+                (OverrideError::Rejected { .. }, Err(message)) => in_file(message),
+                (error, _) => error.into(),
+            });
         }
-        let config: RunConfig =
-            toml::Value::Table(value)
-                .try_into()
-                .map_err(|e: toml::de::Error| TrainError::Config {
-                    file,
-                    message: e.to_string(),
-                })?;
-        config.validate()?;
+        RunConfig::from_table(table).map_err(in_file)
+    }
+
+    /// Deserialises and validates a configuration table; the error is the message alone.
+    fn from_table(table: toml::Table) -> Result<RunConfig, String> {
+        let config: RunConfig = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
+        config.validate().map_err(|e| match e {
+            TrainError::Config { message, .. } => message,
+            other => other.to_string(),
+        })?;
         Ok(config)
     }
 
@@ -117,39 +126,6 @@ impl RunConfig {
     }
 }
 
-/// Sets `a.b.c = value` in `table`; the value is parsed as TOML (so `3e-4`, `true`, `"x"`, `[1, 2]`), and
-/// taken as a string when it does not parse.
-pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
-    let (path, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| format!("'{assignment}' is not of the form key.path=value"))?;
-    let keys: Vec<&str> = path.trim().split('.').collect();
-    if keys.iter().any(|k| k.is_empty()) {
-        return Err(format!("'{path}' has an empty key"));
-    }
-    let value = parse_value(raw.trim());
-    let (last, parents) = keys.split_last().expect("split yields at least one key");
-    let mut current = table;
-    for key in parents {
-        let entry = current
-            .entry(key.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        current = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("'{key}' in '{path}' is not a table"))?;
-    }
-    current.insert(last.to_string(), value);
-    Ok(())
-}
-
-fn parse_value(raw: &str) -> toml::Value {
-    let wrapped = format!("v = {raw}");
-    match toml::from_str::<toml::Table>(&wrapped) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
-        Err(_) => toml::Value::String(raw.to_string()),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,8 +159,17 @@ mod tests {
         let e = RunConfig::load(None, &["ppo.learning_rate=-1".into()])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("learning_rate"), "{e}");
-        assert!(apply_override(&mut toml::Table::new(), "novalue").is_err());
+        assert!(e.contains("--set ppo.learning_rate=-1"), "{e}");
+        let e = RunConfig::load(None, &["novalue".into()]).unwrap_err().to_string();
+        assert!(e.contains("novalue"), "{e}");
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_names_its_key() {
+        let e = RunConfig::load(None, &["env.seed=1".into(), "schedule.oracle_iterations=abc".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--set schedule.oracle_iterations=abc"), "{e}");
     }
 
     #[test]

@@ -10,15 +10,16 @@ mod log;
 mod motions;
 mod oracle;
 pub mod role;
+pub mod tensorboard;
 
 use std::path::{Path, PathBuf};
 
 use hover_learner::Checkpoint;
 
 pub use baseline::{OracleConfig, PolicyObservation};
-pub use config::{apply_override, MotionSource, RunConfig, Schedule};
+pub use config::{MotionSource, RunConfig, Schedule};
 pub use distill::{distill_student, DistillIteration};
-pub use log::{CsvLog, EpisodeSummary};
+pub use log::{tensorboard_tag, CsvLog, EpisodeSummary, ProgressLog, TENSORBOARD_DIR};
 pub use motions::load_motions;
 pub use oracle::{train_oracle, OracleIteration};
 
@@ -36,6 +37,10 @@ pub enum TrainError {
     Checkpoint(#[from] hover_learner::CheckpointError),
     #[error(transparent)]
     Motion(#[from] hover_core::motion::MotionError),
+    #[error(transparent)]
+    EventFile(#[from] tensorboard::EventFileError),
+    #[error(transparent)]
+    Override(#[from] hover_core::overrides::OverrideError),
 }
 
 /// The acting policy's file inside a checkpoint directory: the `hover_core::policy` safetensors that
