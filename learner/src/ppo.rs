@@ -36,6 +36,8 @@ pub struct PpoStats {
     pub mean_kl: f64,
     /// Learning rate after the update.
     pub learning_rate: f64,
+    /// Mean standard deviation of the policy's Gaussian after the update (the exploration noise).
+    pub mean_noise_std: f64,
     /// Fraction of samples whose ratio left [1 − ε, 1 + ε].
     pub clip_fraction: f64,
     /// Mean global gradient norm before clipping.
@@ -256,12 +258,14 @@ impl PpoLearner {
         self.model.critic_normalizer.update(&all.critic_observations)?;
         self.iteration += 1;
         let n = steps as f64;
+        let mean_noise_std = scalar(&self.model.log_std.f_exp()?.f_mean(Kind::Float)?)?;
         Ok(PpoStats {
             mean_value_loss: totals.value_loss / n,
             mean_surrogate_loss: totals.surrogate_loss / n,
             mean_entropy: totals.entropy / n,
             mean_kl: totals.kl / n,
             learning_rate: self.learning_rate,
+            mean_noise_std,
             clip_fraction: totals.clip_fraction / n,
             mean_grad_norm: totals.grad_norm / n,
             minibatch_steps: steps,

@@ -9,7 +9,7 @@ use hover_core::robot::RobotModel;
 use hover_learner::{DaggerDims, DaggerLearner, DaggerStats, DistillationBatch, PpoLearner};
 
 use crate::baseline::PolicyObservation;
-use crate::log::{CsvLog, EpisodeSummary};
+use crate::log::{EpisodeSummary, ProgressLog};
 use crate::{load_motions, save_phase, RunConfig, TrainError};
 
 #[derive(Clone, Debug)]
@@ -32,7 +32,8 @@ const COLUMNS: [&str; 7] = [
 ];
 
 /// Distils `oracle` into a student for the configured iterations or minutes; writes
-/// `distill_progress.csv` and the final checkpoint (`student/`) under `out`.
+/// `distill_progress.csv`, its TensorBoard events (`tb/distill/`) and the final checkpoint (`student/`)
+/// under `out`.
 pub fn distill_student(
     config: &RunConfig,
     oracle: &PpoLearner,
@@ -66,7 +67,7 @@ pub fn distill_student(
         path: out.to_path_buf(),
         source,
     })?;
-    let mut csv = CsvLog::create(&out.join("distill_progress.csv"), &COLUMNS)?;
+    let mut progress = ProgressLog::create(out, "distill", &COLUMNS)?;
     let n = env.num_envs();
     let teacher_width = env.teacher_layout().teacher.len();
 
@@ -98,7 +99,7 @@ pub fn distill_student(
             fps: batch.samples as f64 / iteration_started.elapsed().as_secs_f64(),
             elapsed_s: started.elapsed().as_secs_f64(),
         };
-        csv.row(&[
+        progress.row(&[
             iteration as f64,
             record.episodes.mean_return,
             record.episodes.mean_length,
@@ -106,11 +107,7 @@ pub fn distill_student(
             record.stats.mean_loss,
             record.stats.learning_rate,
             record.fps,
-        ])
-        .map_err(|source| TrainError::Io {
-            path: out.join("distill_progress.csv"),
-            source,
-        })?;
+        ])?;
         report(&record);
         if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
             save_phase(

@@ -1,12 +1,18 @@
-//! Training curves as CSV with rsl_rl's names, and the episode summary of an iteration.
+//! Training curves with rsl_rl's names, as CSV and as TensorBoard scalars, and the episode summary of
+//! an iteration.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use hover_actor::env::EpisodeStats;
 
+use crate::tensorboard::EventWriter;
 use crate::TrainError;
+
+/// The directory of a run's TensorBoard event files, beside its CSV curves; one subdirectory per phase,
+/// which TensorBoard shows as one run each.
+pub const TENSORBOARD_DIR: &str = "tb";
 
 /// A CSV file whose columns are fixed by its first row.
 pub struct CsvLog {
@@ -57,6 +63,74 @@ impl CsvLog {
         let cells: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
         writeln!(self.out, "{}", cells.join(","))?;
         self.out.flush()
+    }
+}
+
+/// One phase's curve: a row per iteration in `<phase>_progress.csv` and the same values as scalars in
+/// `tb/<phase>/events.out.tfevents.*`, both flushed after every row. The first column is the iteration,
+/// which is the events' step.
+pub struct ProgressLog {
+    csv: CsvLog,
+    csv_path: PathBuf,
+    events: EventWriter,
+    tags: Vec<Option<String>>,
+}
+
+impl ProgressLog {
+    /// A new curve in `dir` (an existing CSV is replaced).
+    pub fn create(dir: &Path, phase: &str, columns: &[&str]) -> Result<ProgressLog, TrainError> {
+        ProgressLog::open(dir, phase, columns, CsvLog::create)
+    }
+
+    /// Continues the curve in `dir` (a resumed phase): the CSV when its columns are the same, and a new
+    /// event file beside the earlier ones.
+    pub fn append(dir: &Path, phase: &str, columns: &[&str]) -> Result<ProgressLog, TrainError> {
+        ProgressLog::open(dir, phase, columns, CsvLog::append)
+    }
+
+    fn open(
+        dir: &Path,
+        phase: &str,
+        columns: &[&str],
+        open_csv: fn(&Path, &[&str]) -> Result<CsvLog, TrainError>,
+    ) -> Result<ProgressLog, TrainError> {
+        debug_assert_eq!(columns.first(), Some(&"iteration"));
+        let csv_path = dir.join(format!("{phase}_progress.csv"));
+        Ok(ProgressLog {
+            csv: open_csv(&csv_path, columns)?,
+            csv_path,
+            events: EventWriter::create(&dir.join(TENSORBOARD_DIR).join(phase))?,
+            tags: columns.iter().map(|c| tensorboard_tag(c).map(str::to_string)).collect(),
+        })
+    }
+
+    /// Writes one row; `values` follow the columns' order, the first being the iteration.
+    pub fn row(&mut self, values: &[f64]) -> Result<(), TrainError> {
+        self.csv.row(values).map_err(|source| TrainError::Io {
+            path: self.csv_path.clone(),
+            source,
+        })?;
+        let step = values.first().copied().unwrap_or(0.0) as i64;
+        let scalars: Vec<(&str, f64)> = self
+            .tags
+            .iter()
+            .zip(values)
+            .filter_map(|(tag, value)| tag.as_deref().map(|tag| (tag, *value)))
+            .collect();
+        self.events.scalars(step, &scalars).map_err(|source| TrainError::Io {
+            path: self.events.path().to_path_buf(),
+            source,
+        })
+    }
+}
+
+/// The TensorBoard tag of a CSV column: the same rsl_rl name, except the approximate KL, which rsl_rl's
+/// TensorBoard files show under `Loss/`; the iteration is the step, not a scalar.
+pub fn tensorboard_tag(column: &str) -> Option<&str> {
+    match column {
+        "iteration" => None,
+        "Policy/mean_kl" => Some("Loss/kl"),
+        other => Some(other),
     }
 }
 

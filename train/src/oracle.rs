@@ -10,7 +10,7 @@ use hover_core::robot::RobotModel;
 use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
 use crate::baseline::PolicyObservation;
-use crate::log::{CsvLog, EpisodeSummary};
+use crate::log::{EpisodeSummary, ProgressLog};
 use crate::{load_motions, save_phase, RunConfig, TrainError};
 
 /// What one oracle iteration reports.
@@ -31,7 +31,7 @@ pub struct OracleIteration {
     pub elapsed_s: f64,
 }
 
-const COLUMNS: [&str; 12] = [
+const COLUMNS: [&str; 13] = [
     "iteration",
     "Train/mean_reward",
     "Train/mean_episode_length",
@@ -43,11 +43,12 @@ const COLUMNS: [&str; 12] = [
     "Loss/entropy",
     "Policy/mean_kl",
     "Loss/learning_rate",
+    "Policy/mean_noise_std",
     "Perf/total_fps",
 ];
 
-/// Trains the oracle for the configured iterations or minutes; writes `progress.csv` and the final
-/// checkpoint (`oracle/`) under `out`, calling `report` after every iteration.
+/// Trains the oracle for the configured iterations or minutes; writes `oracle_progress.csv`, its
+/// TensorBoard events (`tb/oracle/`) and the final checkpoint (`oracle/`) under `out`, calling `report` after every iteration.
 pub fn train_oracle(
     config: &RunConfig,
     out: &Path,
@@ -79,7 +80,7 @@ pub fn train_oracle(
         .chain(term_columns.iter().map(String::as_str))
         .chain(["Env/non_finite_resets"])
         .collect();
-    let mut csv = CsvLog::create(&out.join("oracle_progress.csv"), &columns)?;
+    let mut progress = ProgressLog::create(out, "oracle", &columns)?;
     let task_terms: Vec<usize> = RewardTerm::ALL
         .iter()
         .filter(|t| t.group() == RewardGroup::Task)
@@ -120,14 +121,12 @@ pub fn train_oracle(
             s.mean_entropy,
             s.mean_kl,
             s.learning_rate,
+            s.mean_noise_std,
             record.fps,
         ];
         row.extend(record.mean_terms);
         row.push(record.non_finite_resets as f64);
-        csv.row(&row).map_err(|source| TrainError::Io {
-            path: out.join("oracle_progress.csv"),
-            source,
-        })?;
+        progress.row(&row)?;
         report(&record);
         if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
             save_phase(
