@@ -55,4 +55,40 @@ fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
     let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
     assert!(csv.starts_with("iteration,Train/mean_reward"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
+    // The same curves as TensorBoard events beside the CSV (the format itself is tested in hover-train;
+    // here: a file per phase holding the phase's tags).
+    for (phase, tags) in [
+        (
+            "oracle",
+            [
+                "Train/mean_reward",
+                "Loss/kl",
+                "Policy/mean_noise_std",
+                "Perf/policy_lag",
+            ],
+        ),
+        (
+            "distill",
+            [
+                "Train/mean_reward",
+                "Loss/distillation",
+                "Loss/learning_rate",
+                "Perf/total_fps",
+            ],
+        ),
+    ] {
+        let dir = run.dir.path().join("learner/tb").join(phase);
+        let files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|entry| entry.unwrap().path())
+            .collect();
+        assert_eq!(files.len(), 1, "{files:?}");
+        let name = files[0].file_name().unwrap().to_string_lossy().into_owned();
+        assert!(name.starts_with("events.out.tfevents."), "{name}");
+        let bytes = std::fs::read(&files[0]).unwrap();
+        for tag in tags {
+            let found = bytes.windows(tag.len()).any(|w| w == tag.as_bytes());
+            assert!(found, "{phase}: no {tag} in {name}");
+        }
+    }
 }

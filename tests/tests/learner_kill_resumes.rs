@@ -67,4 +67,10 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
         );
     }
     assert_eq!(*iterations.last().unwrap(), 8, "{csv}");
+    // The TensorBoard curve goes on in a second event file beside the first (TensorBoard reads the
+    // directory as one run); the killed learner's file holds what it had flushed.
+    let events = std::fs::read_dir(run.dir.path().join("learner/tb/oracle"))
+        .unwrap()
+        .count();
+    assert_eq!(events, 2, "one event file per learner process");
 }

@@ -7,17 +7,20 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
-use hover_learner::{Checkpoint, CheckpointManifest, DaggerDims, DaggerLearner, PpoDims, PpoLearner};
+use hover_learner::{Checkpoint, CheckpointManifest};
 use hover_proto::env_spec::ENV_SPEC_FILE;
 use hover_proto::trajectory::TrajectoryRequirements;
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
 use prost::Message;
 use tokio::sync::mpsc;
 
+use super::distill_phase::StudentLearner;
 use super::link::{self, Client, Report};
+use super::oracle_phase::OracleLearner;
+use super::phase_learner::PhaseLearner;
 use super::service::{is_stale, IntakeRules, Published, Shared};
-use super::{distillation_batch, rollout_batch, LearnerOptions, RoleError, RunWatch};
-use crate::log::CsvLog;
+use super::{LearnerOptions, RoleError, RunWatch};
+use crate::log::ProgressLog;
 use crate::{RunConfig, POLICY_FILE};
 
 /// Names of a learner checkpoint's files inside a store checkpoint.
@@ -33,33 +36,16 @@ pub struct Context {
     pub runtime: tokio::runtime::Handle,
 }
 
-const ORACLE_COLUMNS: [&str; 13] = [
+/// Columns every phase's curve starts with.
+const LEADING_COLUMNS: [&str; 4] = [
     "iteration",
     "Train/mean_reward",
     "Train/mean_episode_length",
     "Train/survival",
-    "Train/mean_step_reward",
-    "Loss/value_function",
-    "Loss/surrogate",
-    "Loss/entropy",
-    "Policy/mean_kl",
-    "Loss/learning_rate",
-    "Perf/total_fps",
-    "Perf/policy_lag",
-    "Perf/stale_chunks",
 ];
 
-const DISTILL_COLUMNS: [&str; 9] = [
-    "iteration",
-    "Train/mean_reward",
-    "Train/mean_episode_length",
-    "Train/survival",
-    "Loss/distillation",
-    "Loss/learning_rate",
-    "Perf/total_fps",
-    "Perf/policy_lag",
-    "Perf/stale_chunks",
-];
+/// Columns every phase's curve ends with.
+const TRAILING_COLUMNS: [&str; 3] = ["Perf/total_fps", "Perf/policy_lag", "Perf/stale_chunks"];
 
 /// Follows the run until it completes.
 pub fn follow(
@@ -82,8 +68,8 @@ pub fn follow(
             }
         }
         match phase.kind() {
-            PhaseKind::OraclePpo => OraclePhase::run(context, &state, &mut chunks, &mut run)?,
-            PhaseKind::DistillDagger => distill(context, &state, &mut chunks, &mut run)?,
+            PhaseKind::OraclePpo => run_phase::<OracleLearner>(context, &state, &mut chunks, &mut run)?,
+            PhaseKind::DistillDagger => run_phase::<StudentLearner>(context, &state, &mut chunks, &mut run)?,
             _ => {
                 close_intake(context);
                 wait_for_change(context, &mut run);
@@ -149,7 +135,10 @@ fn with_retry<T>(what: &str, mut call: impl FnMut() -> Result<T, RoleError>) -> 
 }
 
 /// The newest checkpoint of `phase` from the coordinator's store, as a learner checkpoint.
-fn newest_checkpoint(context: &Context, phase: &str) -> Result<Option<(CheckpointMeta, Checkpoint)>, RoleError> {
+pub(super) fn newest_checkpoint(
+    context: &Context,
+    phase: &str,
+) -> Result<Option<(CheckpointMeta, Checkpoint)>, RoleError> {
     with_retry("reading checkpoints", || newest_checkpoint_once(context, phase))
 }
 
@@ -290,141 +279,29 @@ fn wait_for_next_phase(context: &Context, epoch: u64, run: &mut RunWatch) {
     }
 }
 
-struct OraclePhase;
-
-impl OraclePhase {
-    fn run(
-        context: &Context,
-        state: &RunState,
-        chunks: &mut mpsc::Receiver<TrajectoryChunk>,
-        run: &mut RunWatch,
-    ) -> Result<(), RoleError> {
-        let phase = state.phase.clone().unwrap_or_default();
-        let config = &context.config;
-        let spec = &context.shared.spec;
-        let width = |name: &str| spec.observation(name).map_or(0, |l| l.size as usize);
-        let mut learner = match newest_checkpoint(context, &phase.name)? {
-            Some((meta, checkpoint)) => {
-                println!(
-                    "learner: resuming {} from checkpoint {} (iteration {})",
-                    phase.name, meta.id, meta.iteration
-                );
-                PpoLearner::from_checkpoint(&checkpoint)?
-            }
-            None => PpoLearner::new(
-                config.ppo.clone(),
-                PpoDims {
-                    observations: width("teacher"),
-                    critic_observations: width("critic"),
-                    actions: spec.action_size as usize,
-                },
-            )?,
-        };
-        let target = phase.target_iterations;
-        let base = version_base();
-        let out = context.options.out.join("oracle_progress.csv");
-        let mut csv = CsvLog::append(&out, &ORACLE_COLUMNS)?;
-        open_intake(
-            context,
-            state.epoch,
-            TrajectoryRequirements {
-                observations: vec!["teacher".into(), "critic".into()],
-                policy_gradient: true,
-            },
-            chunks,
-        );
-        let samples = config.env.num_envs * config.schedule.steps_per_env;
-        loop {
-            let version = base + learner.iteration();
-            publish(
-                context,
-                version,
-                "oracle",
-                learner.iteration(),
-                learner.export_acting_policy()?,
-            );
-            let current = run.borrow().clone();
-            if current.epoch != state.epoch {
-                return Ok(());
-            }
-            if phase_should_end(&current, target, learner.iteration()) {
-                close_intake(context);
-                upload(
-                    context,
-                    &phase,
-                    learner.iteration(),
-                    true,
-                    &learner.checkpoint()?,
-                    learner.export_acting_policy()?,
-                )?;
-                wait_for_next_phase(context, state.epoch, run);
-                return Ok(());
-            }
-            let started = Instant::now();
-            let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, chunks, run) else {
-                if run.borrow().status() == RunStatus::Paused {
-                    wait_for_change(context, run);
-                }
-                continue;
-            };
-            let batch = rollout_batch(&batch_chunks, &learner)?;
-            let stats = learner.update(&batch)?;
-            let iteration = learner.iteration();
-            let fps = batch.samples() as f64 / started.elapsed().as_secs_f64();
-            let (mean_return, mean_length, survival) = episode_means(&batch_chunks);
-            let mean_step_reward = batch.rewards.iter().map(|r| f64::from(*r)).sum::<f64>() / batch.samples() as f64;
-            let stale = context.shared.counters.stale.load(Ordering::Relaxed) as f64;
-            let row = [
-                iteration as f64,
-                mean_return,
-                mean_length,
-                survival,
-                mean_step_reward,
-                stats.mean_value_loss,
-                stats.mean_surrogate_loss,
-                stats.mean_entropy,
-                stats.mean_kl,
-                stats.learning_rate,
-                fps,
-                lag,
-                stale,
-            ];
-            csv.row(&row).map_err(|source| crate::TrainError::Io {
-                path: out.clone(),
-                source,
-            })?;
+/// The learner of `phase`: resumed from the newest checkpoint of the phase in the store, or new.
+pub(super) fn resume_or_new<L>(
+    context: &Context,
+    phase: &PhaseState,
+    resume: impl FnOnce(&Checkpoint) -> Result<L, RoleError>,
+    new: impl FnOnce() -> Result<L, RoleError>,
+) -> Result<L, RoleError> {
+    match newest_checkpoint(context, &phase.name)? {
+        Some((meta, checkpoint)) => {
             println!(
-                "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | value loss {:>8.4} | kl {:>6.4} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
-                phase.name, stats.mean_value_loss, stats.mean_kl
+                "learner: resuming {} from checkpoint {} (iteration {})",
+                phase.name, meta.id, meta.iteration
             );
-            report(
-                context,
-                base + iteration,
-                &[
-                    ("iteration", iteration as f64),
-                    ("mean_reward", mean_return),
-                    ("mean_episode_length", mean_length),
-                    ("fps", fps),
-                    ("policy_lag", lag),
-                    ("stale_chunks", stale),
-                ],
-            );
-            let interval = config.schedule.checkpoint_interval;
-            if interval > 0 && iteration % interval == 0 && iteration < target {
-                upload(
-                    context,
-                    &phase,
-                    iteration,
-                    false,
-                    &learner.checkpoint()?,
-                    learner.export_acting_policy()?,
-                )?;
-            }
+            resume(&checkpoint)
         }
+        None => new(),
     }
 }
 
-fn distill(
+/// One phase of the run, whatever its learner: publish the acting policy, end the phase when its target
+/// is reached or the coordinator asks (uploading the phase-end checkpoint), else gather a batch, update,
+/// write the curve's row and upload a checkpoint on the schedule. Returns when the run has moved on.
+fn run_phase<L: PhaseLearner>(
     context: &Context,
     state: &RunState,
     chunks: &mut mpsc::Receiver<TrajectoryChunk>,
@@ -432,63 +309,40 @@ fn distill(
 ) -> Result<(), RoleError> {
     let phase = state.phase.clone().unwrap_or_default();
     let config = &context.config;
-    let spec = &context.shared.spec;
-    let (oracle_meta, oracle_checkpoint) = newest_checkpoint(context, "oracle")?
-        .ok_or_else(|| RoleError::Protocol("distillation needs an oracle checkpoint, and the store has none".into()))?;
-    let oracle = PpoLearner::from_checkpoint(&oracle_checkpoint)?;
-    println!("learner: distilling the oracle of checkpoint {}", oracle_meta.id);
-    let mut student = match newest_checkpoint(context, &phase.name)? {
-        Some((meta, checkpoint)) => {
-            println!(
-                "learner: resuming {} from checkpoint {} (iteration {})",
-                phase.name, meta.id, meta.iteration
-            );
-            DaggerLearner::from_checkpoint(&checkpoint)?
-        }
-        None => DaggerLearner::new(
-            config.dagger.clone(),
-            DaggerDims {
-                observations: spec.observation("student").map_or(0, |l| l.size as usize),
-                actions: spec.action_size as usize,
-            },
-        )?,
-    };
+    let mut learner = L::start(context, &phase)?;
     let target = phase.target_iterations;
     let base = version_base();
-    let out = context.options.out.join("distill_progress.csv");
-    let mut csv = CsvLog::append(&out, &DISTILL_COLUMNS)?;
-    open_intake(
-        context,
-        state.epoch,
-        TrajectoryRequirements {
-            observations: vec!["teacher".into(), "student".into()],
-            policy_gradient: false,
-        },
-        chunks,
-    );
+    let columns: Vec<&str> = LEADING_COLUMNS
+        .iter()
+        .chain(L::COLUMNS)
+        .chain(&TRAILING_COLUMNS)
+        .copied()
+        .collect();
+    let mut progress = ProgressLog::append(&context.options.out, L::CURVE, &columns)?;
+    open_intake(context, state.epoch, L::requirements(), chunks);
     let samples = config.env.num_envs * config.schedule.steps_per_env;
     loop {
-        let version = base + student.iteration();
+        let version = base + learner.iteration();
         publish(
             context,
             version,
-            "student",
-            student.iteration(),
-            student.export_acting_policy()?,
+            L::NETWORK,
+            learner.iteration(),
+            learner.export_acting_policy()?,
         );
         let current = run.borrow().clone();
         if current.epoch != state.epoch {
             return Ok(());
         }
-        if phase_should_end(&current, target, student.iteration()) {
+        if phase_should_end(&current, target, learner.iteration()) {
             close_intake(context);
             upload(
                 context,
                 &phase,
-                student.iteration(),
+                learner.iteration(),
                 true,
-                &student.checkpoint()?,
-                student.export_acting_policy()?,
+                &learner.checkpoint()?,
+                learner.export_acting_policy()?,
             )?;
             wait_for_next_phase(context, state.epoch, run);
             return Ok(());
@@ -500,30 +354,21 @@ fn distill(
             }
             continue;
         };
-        let batch = distillation_batch(&batch_chunks, &oracle)?;
-        let stats = student.update(&batch)?;
-        let iteration = student.iteration();
-        let fps = batch.samples as f64 / started.elapsed().as_secs_f64();
+        let update = learner.update(&batch_chunks)?;
+        let iteration = learner.iteration();
+        let fps = update.samples as f64 / started.elapsed().as_secs_f64();
         let (mean_return, mean_length, survival) = episode_means(&batch_chunks);
         let stale = context.shared.counters.stale.load(Ordering::Relaxed) as f64;
-        let row = [
-            iteration as f64,
-            mean_return,
-            mean_length,
-            survival,
-            stats.mean_loss,
-            stats.learning_rate,
-            fps,
-            lag,
-            stale,
-        ];
-        csv.row(&row).map_err(|source| crate::TrainError::Io {
-            path: out.clone(),
-            source,
-        })?;
+        debug_assert_eq!(update.values.len(), L::COLUMNS.len());
+        let row: Vec<f64> = [iteration as f64, mean_return, mean_length, survival]
+            .into_iter()
+            .chain(update.values)
+            .chain([fps, lag, stale])
+            .collect();
+        progress.row(&row)?;
         println!(
-            "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | loss {:>8.4} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
-            phase.name, stats.mean_loss
+            "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | {} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
+            phase.name, update.summary
         );
         report(
             context,
@@ -544,8 +389,8 @@ fn distill(
                 &phase,
                 iteration,
                 false,
-                &student.checkpoint()?,
-                student.export_acting_policy()?,
+                &learner.checkpoint()?,
+                learner.export_acting_policy()?,
             )?;
         }
     }

@@ -1,0 +1,74 @@
+//! The distillation phase's learner: DAgger of the student on the labels of the oracle, which is the
+//! newest oracle checkpoint in the store.
+
+use hover_learner::{Checkpoint, DaggerDims, DaggerLearner, PpoLearner};
+use hover_proto::trajectory::TrajectoryRequirements;
+use hover_proto::{PhaseState, TrajectoryChunk};
+
+use super::phase_learner::{PhaseLearner, Update};
+use super::phases::{newest_checkpoint, resume_or_new, Context};
+use super::{distillation_batch, RoleError};
+
+pub struct StudentLearner {
+    student: DaggerLearner,
+    oracle: PpoLearner,
+}
+
+impl PhaseLearner for StudentLearner {
+    const NETWORK: &'static str = "student";
+    const CURVE: &'static str = "distill";
+    const COLUMNS: &'static [&'static str] = &["Loss/distillation", "Loss/learning_rate"];
+
+    fn requirements() -> TrajectoryRequirements {
+        TrajectoryRequirements {
+            observations: vec!["teacher".into(), "student".into()],
+            policy_gradient: false,
+        }
+    }
+
+    fn start(context: &Context, phase: &PhaseState) -> Result<Self, RoleError> {
+        let spec = &context.shared.spec;
+        let (oracle_meta, oracle_checkpoint) = newest_checkpoint(context, "oracle")?.ok_or_else(|| {
+            RoleError::Protocol("distillation needs an oracle checkpoint, and the store has none".into())
+        })?;
+        let oracle = PpoLearner::from_checkpoint(&oracle_checkpoint)?;
+        println!("learner: distilling the oracle of checkpoint {}", oracle_meta.id);
+        let student = resume_or_new(
+            context,
+            phase,
+            |checkpoint| Ok(DaggerLearner::from_checkpoint(checkpoint)?),
+            || {
+                Ok(DaggerLearner::new(
+                    context.config.dagger.clone(),
+                    DaggerDims {
+                        observations: spec.observation("student").map_or(0, |l| l.size as usize),
+                        actions: spec.action_size as usize,
+                    },
+                )?)
+            },
+        )?;
+        Ok(StudentLearner { student, oracle })
+    }
+
+    fn iteration(&self) -> u64 {
+        self.student.iteration()
+    }
+
+    fn export_acting_policy(&self) -> Result<Vec<u8>, RoleError> {
+        Ok(self.student.export_acting_policy()?)
+    }
+
+    fn checkpoint(&self) -> Result<Checkpoint, RoleError> {
+        Ok(self.student.checkpoint()?)
+    }
+
+    fn update(&mut self, chunks: &[TrajectoryChunk]) -> Result<Update, RoleError> {
+        let batch = distillation_batch(chunks, &self.oracle)?;
+        let stats = self.student.update(&batch)?;
+        Ok(Update {
+            samples: batch.samples,
+            values: vec![stats.mean_loss, stats.learning_rate],
+            summary: format!("loss {:>8.4}", stats.mean_loss),
+        })
+    }
+}
