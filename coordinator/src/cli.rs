@@ -54,6 +54,10 @@ pub struct ServeArgs {
     /// The run config (TOML); a run directory that already holds one keeps its own.
     #[arg(long, env = "HOVER_CONFIG")]
     pub config: Option<PathBuf>,
+    /// Dotted overrides of the run config, e.g. `--set schedule.oracle_iterations=200` (repeatable). A
+    /// run directory that already holds a config refuses overrides that would change it.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
     /// Where the run state, the config and the checkpoint store live.
     #[arg(long, env = "HOVER_RUN_DIR")]
     pub run_dir: PathBuf,
@@ -84,6 +88,10 @@ pub struct RunArgs {
     /// The run config (TOML).
     #[arg(long)]
     pub config: PathBuf,
+    /// Dotted overrides of the run config, e.g. `--set env.num_envs=64` (repeatable), passed to the
+    /// coordinator; a resumed run refuses overrides that would change its config.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
     /// Where the run writes everything.
     #[arg(long, default_value = "runs/local")]
     pub run_dir: PathBuf,

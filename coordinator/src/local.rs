@@ -149,6 +149,9 @@ fn role(name: &str, program: &Path, args: Vec<String>, logs: &Path) -> Role {
 }
 
 pub fn run_local(args: &RunArgs) -> Result<()> {
+    // The coordinator would refuse a bad config or override at every restart; say so once, before any
+    // child starts.
+    hover_coordinator::runtime::serve::resolve_run_config(Some(&args.config), &args.run_dir, &args.overrides)?;
     let hover = std::env::current_exe()?;
     let learner_bin = sibling("hover-learner")?;
     let actor_bin = sibling("hover-actor")?;
@@ -179,7 +182,10 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             token.clone(),
             s("--eval-steps"),
             args.eval_steps.to_string(),
-        ],
+        ]
+        .into_iter()
+        .chain(args.overrides.iter().flat_map(|o| [s("--set"), o.clone()]))
+        .collect(),
         &logs,
     );
     let learner = role(

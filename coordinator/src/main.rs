@@ -40,6 +40,7 @@ fn main() -> Result<()> {
 fn serve(args: &ServeArgs) -> Result<()> {
     let options = hover_coordinator::runtime::ServeOptions {
         config: args.config.clone(),
+        overrides: args.overrides.clone(),
         run_dir: args.run_dir.clone(),
         listen: args.listen,
         token: args.token.clone(),

@@ -19,6 +19,13 @@ pub use state::PersistedRun;
 pub enum RuntimeError {
     #[error("{file}: {message}")]
     Config { file: String, message: String },
+    #[error(transparent)]
+    Override(#[from] hover_core::overrides::OverrideError),
+    #[error(
+        "{file} is the config of the run being resumed, and {overrides} would change it; drop the \
+         override or start a new run directory"
+    )]
+    ResumedRunConfig { file: String, overrides: String },
     #[error("{path}: {source}")]
     Io {
         path: std::path::PathBuf,

@@ -8,6 +8,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
 use hover_actor::role::{env_spec, RolloutConfig};
+use hover_core::overrides::{apply_override, apply_overrides};
 use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
@@ -29,6 +30,8 @@ pub const CHECKPOINTS_DIR: &str = "checkpoints";
 pub struct ServeOptions {
     /// The run config (TOML); a run directory that already holds one keeps its own.
     pub config: Option<PathBuf>,
+    /// Dotted `key.path=value` overrides of the run config (see [`resolve_run_config`]).
+    pub overrides: Vec<String>,
     pub run_dir: PathBuf,
     pub listen: SocketAddr,
     pub token: String,
@@ -47,30 +50,115 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RuntimeError + '_ {
     }
 }
 
-/// The run config text: the run directory's own when it has one (a restarted coordinator), else the
-/// given file, which is then saved into the run directory.
-fn run_config_text(options: &ServeOptions) -> Result<(String, String), RuntimeError> {
-    let saved = options.run_dir.join(RUN_CONFIG_FILE);
+/// The run config a coordinator starts with, and where it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedConfig {
+    pub text: String,
+    /// The file it was read from, for messages.
+    pub file: String,
+    /// Whether the run directory has no config yet (the text is then saved into it).
+    pub new: bool,
+}
+
+/// The run config: the run directory's own when it has one (a restarted coordinator), else the file
+/// `config` (or the defaults) with the overrides applied. Reads only; [`serve`] saves a new one.
+///
+/// A run directory's config is the run's: overrides that would change it are refused (a resumed run
+/// trains on what it started with), and overrides it already holds are accepted, so the same command
+/// line restarts the same run.
+pub fn resolve_run_config(
+    config: Option<&Path>,
+    run_dir: &Path,
+    overrides: &[String],
+) -> Result<ResolvedConfig, RuntimeError> {
+    let saved = run_dir.join(RUN_CONFIG_FILE);
     if saved.exists() {
         let text = std::fs::read_to_string(&saved).map_err(io(&saved))?;
-        return Ok((text, saved.display().to_string()));
+        let file = saved.display().to_string();
+        refuse_changes(&text, &file, overrides)?;
+        return Ok(ResolvedConfig { text, file, new: false });
     }
-    let text = match &options.config {
+    let text = match config {
         Some(path) => std::fs::read_to_string(path).map_err(io(path))?,
         None => String::new(),
     };
-    crate::checkpoints::durable::replace_file(&options.run_dir, RUN_CONFIG_FILE, text.as_bytes())?;
-    let name = options
-        .config
-        .as_ref()
-        .map_or("<defaults>".into(), |p| p.display().to_string());
-    Ok((text, name))
+    let file = config.map_or("<defaults>".into(), |p| p.display().to_string());
+    let text = with_overrides(&text, &file, overrides)?;
+    Ok(ResolvedConfig { text, file, new: true })
+}
+
+/// `text` with `overrides` applied, checked as the coordinator reads a run config; `text` itself when
+/// there are none (the file is kept as written).
+fn with_overrides(text: &str, file: &str, overrides: &[String]) -> Result<String, RuntimeError> {
+    if overrides.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut table = parse_table(text, file)?;
+    apply_overrides(&mut table, overrides, check_run_config)?;
+    toml::to_string(&table).map_err(|e| RuntimeError::Config {
+        file: file.to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Refuses overrides that would change the saved config of a run.
+fn refuse_changes(text: &str, file: &str, overrides: &[String]) -> Result<(), RuntimeError> {
+    if overrides.is_empty() {
+        return Ok(());
+    }
+    let saved = parse_table(text, file)?;
+    let changing: Vec<String> = overrides
+        .iter()
+        .filter(|assignment| {
+            let mut changed = saved.clone();
+            apply_override(&mut changed, assignment).is_err() || changed != saved
+        })
+        .cloned()
+        .collect();
+    if changing.is_empty() {
+        return Ok(());
+    }
+    Err(RuntimeError::ResumedRunConfig {
+        file: file.to_string(),
+        overrides: changing
+            .iter()
+            .map(|o| format!("--set {o}"))
+            .collect::<Vec<_>>()
+            .join(" "),
+    })
+}
+
+fn parse_table(text: &str, file: &str) -> Result<toml::Table, RuntimeError> {
+    toml::from_str(text).map_err(|e: toml::de::Error| RuntimeError::Config {
+        file: file.to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// What the coordinator reads of a run config, as a check of overrides: the phase pipeline and the
+/// rollout (environment, motions, schedule) with its environment spec. The learner's tables (`ppo`,
+/// `dagger`) are checked by the learner when it joins.
+fn check_run_config(table: &toml::Table) -> Result<(), String> {
+    let rollout: RolloutConfig = toml::Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| e.to_string())?;
+    let text = toml::to_string(table).map_err(|e| e.to_string())?;
+    RunPlan::from_toml(&text, "run config").map_err(|e| match e {
+        RuntimeError::Config { message, .. } => message,
+        other => other.to_string(),
+    })?;
+    env_spec(&RobotModel::h1(), &rollout.env).map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Opens the run and serves until the process ends. Prints `coordinator: listening on ADDR` once bound.
 pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
     std::fs::create_dir_all(&options.run_dir).map_err(io(&options.run_dir))?;
-    let (text, file) = run_config_text(&options)?;
+    let ResolvedConfig { text, file, new } =
+        resolve_run_config(options.config.as_deref(), &options.run_dir, &options.overrides)?;
+    if new {
+        crate::checkpoints::durable::replace_file(&options.run_dir, RUN_CONFIG_FILE, text.as_bytes())?;
+    }
     let plan = RunPlan::from_toml(&text, &file)?;
     let rollout = RolloutConfig::from_toml(&text)?;
     let spec = env_spec(&RobotModel::h1(), &rollout.env)?;
