@@ -155,6 +155,9 @@ fn role(name: &str, program: &Path, args: Vec<String>, logs: &Path) -> Role {
 }
 
 pub fn run_local(args: &RunArgs) -> Result<()> {
+    // The coordinator would refuse a bad config or override at every restart; say so once, before any
+    // child starts.
+    hover_coordinator::runtime::serve::resolve_run_config(Some(&args.config), &args.run_dir, &args.overrides)?;
     let hover = std::env::current_exe()?;
     let learner_bin = sibling("hover-learner")?;
     let actor_bin = sibling("hover-actor")?;
@@ -207,6 +210,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         ]
         .into_iter()
         .chain(serve_tls.iter().cloned())
+        .chain(args.overrides.iter().flat_map(|o| [s("--set"), o.clone()]))
         .collect(),
         &logs,
     );
