@@ -73,13 +73,7 @@ fn parse_modes(text: &str) -> Result<Vec<NamedMode>> {
         return Ok(table_modes().to_vec());
     }
     text.split(',')
-        .map(|name| {
-            let name = name.trim();
-            NamedMode::ALL.into_iter().find(|m| m.name() == name).with_context(|| {
-                let names: Vec<&str> = NamedMode::ALL.iter().map(|m| m.name()).collect();
-                format!("unknown mode '{name}' (known: all, {})", names.join(", "))
-            })
-        })
+        .map(|name| name.parse::<NamedMode>().context("--modes (or `all`)"))
         .collect()
 }
 

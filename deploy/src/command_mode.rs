@@ -5,17 +5,6 @@ use hover_core::command::{CommandLayout as CoreLayout, NamedMode};
 
 use crate::command_source::{CommandElement, CommandError, CommandLayout};
 
-/// Parses a mode name as [`NamedMode::name`] writes it, ignoring ASCII case (`HumanPlus` and `humanplus`
-/// are the same mode).
-pub fn mode_from_name(name: &str) -> Option<NamedMode> {
-    NamedMode::ALL.into_iter().find(|m| m.name().eq_ignore_ascii_case(name))
-}
-
-/// Every mode's name, for error messages.
-pub fn mode_names() -> Vec<&'static str> {
-    NamedMode::ALL.iter().map(|m| m.name()).collect()
-}
-
 /// The runtime's command layout for core's: the same elements, names and widths, in the same order.
 pub fn runtime_layout(core: &CoreLayout) -> Result<CommandLayout, CommandError> {
     CommandLayout::new(

@@ -20,8 +20,6 @@ use toml::Spanned;
 
 use hover_core::command::NamedMode;
 
-use crate::command_mode::{mode_from_name, mode_names};
-
 /// Errors of a timeline file, each naming the file and, where it has one, the line and field.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum TimelineError {
@@ -115,8 +113,8 @@ impl Timeline {
                 _ => {}
             }
             let name = s.mode.get_ref();
-            let mode = mode_from_name(name).ok_or_else(|| {
-                let known = mode_names();
+            let mode = NamedMode::from_name(name).ok_or_else(|| {
+                let known = NamedMode::names();
                 invalid(
                     s.mode.span(),
                     format!("segment[{i}].mode"),

@@ -8,7 +8,7 @@ mod values;
 
 pub use layout::{CommandElement, CommandLayout, ElementKind, Half, RootTerm, NUM_ROOT_TERMS};
 pub use mask::CommandMask;
-pub use modes::NamedMode;
+pub use modes::{NamedMode, UnknownMode};
 pub use sampler::{MaskConfig, MaskSampler, MaskSamplerConfig, ModeSwitch, WeightedMode};
 pub use values::{apply_mask, write_command, write_masked_command, CommandInput};
 

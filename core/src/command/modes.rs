@@ -66,6 +66,17 @@ impl NamedMode {
         NamedMode::Full,
     ];
 
+    /// The mode named `name` as [`NamedMode::name`] writes it, ignoring ASCII case (`HumanPlus` and
+    /// `humanplus` are the same mode).
+    pub fn from_name(name: &str) -> Option<NamedMode> {
+        NamedMode::ALL.into_iter().find(|m| m.name().eq_ignore_ascii_case(name))
+    }
+
+    /// Every mode's name, in the order of [`NamedMode::ALL`].
+    pub fn names() -> Vec<&'static str> {
+        NamedMode::ALL.iter().map(|m| m.name()).collect()
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             NamedMode::ExBody => "exbody",
@@ -127,5 +138,20 @@ impl NamedMode {
             }
         }
         Ok(mask)
+    }
+}
+
+/// A name that is no [`NamedMode`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown mode '{name}' (known: {})", NamedMode::names().join(", "))]
+pub struct UnknownMode {
+    pub name: String,
+}
+
+impl std::str::FromStr for NamedMode {
+    type Err = UnknownMode;
+
+    fn from_str(name: &str) -> Result<NamedMode, UnknownMode> {
+        NamedMode::from_name(name.trim()).ok_or_else(|| UnknownMode { name: name.trim().to_string() })
     }
 }

@@ -464,6 +464,17 @@ fn modes_are_written_in_config_by_their_names() {
 }
 
 #[test]
+fn modes_parse_from_their_names_in_any_case_and_unknown_names_list_the_known_ones() {
+    for mode in NamedMode::ALL {
+        assert_eq!(NamedMode::from_name(mode.name()), Some(mode));
+        assert_eq!(mode.name().to_ascii_uppercase().parse::<NamedMode>(), Ok(mode));
+    }
+    assert_eq!(" omnih2o ".parse::<NamedMode>(), Ok(NamedMode::OmniH2o));
+    let error = "omni".parse::<NamedMode>().unwrap_err().to_string();
+    assert!(error.contains("'omni'") && error.contains("two_hands, head, full"), "{error}");
+}
+
+#[test]
 fn mask_round_trips_through_its_float_form() {
     let layout = h1_layout();
     let mask = NamedMode::H2o.mask(&layout).unwrap();
