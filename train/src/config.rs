@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use hover_actor::env::EnvConfig;
+use hover_actor::eval::EvalPhaseConfig;
 pub use hover_core::motion::MotionSource;
 pub use hover_core::schedule::Schedule;
 use hover_learner::{DaggerConfig, PpoConfig};
@@ -23,6 +24,8 @@ pub struct RunConfig {
     pub oracle: OracleConfig,
     pub ppo: PpoConfig,
     pub dagger: DaggerConfig,
+    /// The distributed run's evaluation phase (read by the coordinator; the trainer keeps it with the run).
+    pub evaluation: EvalPhaseConfig,
 }
 
 impl Default for RunConfig {
@@ -35,6 +38,7 @@ impl Default for RunConfig {
             oracle: OracleConfig::default(),
             ppo: PpoConfig::default(),
             dagger: DaggerConfig::default(),
+            evaluation: EvalPhaseConfig::default(),
         }
     }
 }

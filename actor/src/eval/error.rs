@@ -23,4 +23,8 @@ pub enum EvalError {
     },
     #[error("evaluation config: {field}: {message}")]
     Config { field: &'static str, message: String },
+    #[error("evaluation unit {unit}: {message}")]
+    Unit { unit: String, message: String },
+    #[error("merging evaluation units: {0}")]
+    Merge(String),
 }

@@ -195,10 +195,11 @@ fn targets(input: PolicyInput, config: &EvalConfig, layout: &CommandLayout) -> R
             }])
         }
         PolicyInput::Student => {
-            if config.modes.is_empty() {
+            // A unit of a split evaluation may hold one switch and no mode.
+            if config.modes.is_empty() && config.switches.is_empty() {
                 return Err(EvalError::Config {
                     field: "modes",
-                    message: "a student needs at least one mode".into(),
+                    message: "a student needs at least one mode or switch".into(),
                 });
             }
             config
@@ -218,7 +219,7 @@ fn targets(input: PolicyInput, config: &EvalConfig, layout: &CommandLayout) -> R
 }
 
 /// Tells the policy's observation from its input width, and checks its action width.
-pub(crate) fn policy_input(policy: &MlpPolicy, model: &RobotModel) -> Result<PolicyInput, EvalError> {
+pub fn policy_input(policy: &MlpPolicy, model: &RobotModel) -> Result<PolicyInput, EvalError> {
     let teacher = TeacherLayout::new(model)?.teacher.len();
     let student = StudentLayout::new(model).student.len();
     let shape_error = || EvalError::PolicyShape {

@@ -6,22 +6,28 @@
 //!
 //! All plays of one seed run at once, one environment each, in one [`VecEnv`](crate::env::VecEnv), so
 //! evaluation is as parallel as training. Results are plain serde data, written as JSON by the CLI and
-//! read back by the report.
+//! read back by the report. An evaluation splits into units (one per mode, one per switch) that separate
+//! processes evaluate and whose results merge into those of the whole (`units`): the runtime's
+//! evaluation phase shares its units among the run's actors.
 
 mod config;
 mod error;
 mod evaluate;
+mod phase_config;
 mod play;
 mod results;
 mod summary;
 mod switch;
+mod units;
 
 pub use config::{EvalConfig, PolicyInput, SwitchScript};
 pub use error::EvalError;
-pub use evaluate::{evaluate, evaluate_policy_bytes, table_modes};
+pub use evaluate::{evaluate, evaluate_policy_bytes, policy_input, table_modes};
+pub use phase_config::EvalPhaseConfig;
 pub use results::{EpisodeOutcome, EvalResults, MetricSet, ModeEvaluation, SeedEvaluation, Spread};
 pub use results::{SwitchEvaluation, SwitchSeed};
 pub use summary::{MetricColumn, METRIC_COLUMNS};
+pub use units::{merge_units, split_units, EvalUnit};
 
 #[cfg(test)]
 mod tests;

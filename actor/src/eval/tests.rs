@@ -188,7 +188,9 @@ fn mismatched_policies_and_configs_are_rejected_with_the_reason() {
     let e = evaluate("x", &wrong, &model, two_clips(), &EvalConfig::default()).unwrap_err();
     assert!(e.to_string().contains("takes 100 inputs"), "{e}");
     let policy = random_policy(student_width(&model), 5);
-    let e = evaluate("x", &policy, &model, two_clips(), &short_config(vec![], vec![0])).unwrap_err();
+    let mut nothing = short_config(vec![], vec![0]);
+    nothing.switches.clear();
+    let e = evaluate("x", &policy, &model, two_clips(), &nothing).unwrap_err();
     assert!(e.to_string().contains("modes"), "{e}");
     let e = evaluate(
         "x",
@@ -208,4 +210,75 @@ fn mismatched_policies_and_configs_are_rejected_with_the_reason() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("empty"), "{e}");
+}
+
+#[test]
+fn units_evaluated_apart_merge_into_the_whole_evaluation() {
+    let model = RobotModel::h1();
+    let policy = random_policy(student_width(&model), 7);
+    let mut whole = short_config(vec![NamedMode::Head, NamedMode::ExBody], vec![0]);
+    whole.switches.truncate(1);
+    let units = split_units(&whole, PolicyInput::Student);
+    let ids: Vec<&str> = units.iter().map(|u| u.id.as_str()).collect();
+    assert_eq!(ids, ["mode-head", "mode-exbody", "switch-0-exbody-h2o"]);
+    let parts: Vec<EvalResults> = units
+        .iter()
+        .map(|u| evaluate("p", &policy, &model, two_clips(), &u.config).unwrap())
+        .collect();
+    let pairs: Vec<(&EvalUnit, &EvalResults)> = units.iter().zip(&parts).collect();
+    let merged = merge_units("merged", &pairs).unwrap();
+    let at_once = evaluate("merged", &policy, &model, two_clips(), &whole).unwrap();
+    let names = |r: &EvalResults| r.modes.iter().map(|m| m.mode.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&merged), names(&at_once));
+    assert_eq!(merged.switches.len(), 1);
+    // Plays run in smaller batches apart, so they agree to the f32 policy's rounding.
+    for (a, b) in merged.modes.iter().zip(&at_once.modes) {
+        let (a, b) = (&a.summary.mean.all, &b.summary.mean.all);
+        assert_eq!((a.episodes, a.frames, a.survival), (b.episodes, b.frames, b.survival));
+        for column in &METRIC_COLUMNS {
+            let (x, y) = ((column.get)(a), (column.get)(b));
+            assert!((x - y).abs() <= 1e-4 * x.abs().max(1e-3), "{}: {x} vs {y}", column.key);
+        }
+    }
+    let (a, b) = (&merged.switches[0].after_mean, &at_once.switches[0].after_mean);
+    assert_eq!((a.episodes, a.frames), (b.episodes, b.frames));
+
+    // A unit's results must be its own, and units must agree.
+    let error = units[0].check(&parts[1]).unwrap_err().to_string();
+    assert!(error.contains("mode-head") && error.contains("exbody"), "{error}");
+    let mut other_clips = parts[1].clone();
+    other_clips.clips.pop();
+    let error = merge_units("m", &[(&units[0], &parts[0]), (&units[1], &other_clips)])
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("clips"), "{error}");
+}
+
+#[test]
+fn a_teacher_is_one_oracle_unit() {
+    let units = split_units(&EvalConfig::default(), PolicyInput::Teacher);
+    assert_eq!(units.len(), 1);
+    assert_eq!(units[0].id, "oracle");
+    assert!(units[0].config.switches.is_empty());
+}
+
+#[test]
+fn the_phase_section_sets_seeds_clip_length_and_switches() {
+    let section = EvalPhaseConfig {
+        seeds: 2,
+        max_clip_seconds: Some(0.5),
+        switches: false,
+        ..EvalPhaseConfig::default()
+    };
+    let config = section.eval_config(&crate::env::EnvConfig::default()).unwrap();
+    assert_eq!(config.seeds, [0, 1]);
+    assert_eq!(config.modes, table_modes());
+    assert!(config.switches.is_empty());
+    assert_eq!(split_units(&config, PolicyInput::Student).len(), 8);
+    let bad = EvalPhaseConfig {
+        seeds: 0,
+        ..EvalPhaseConfig::default()
+    };
+    let error = bad.eval_config(&crate::env::EnvConfig::default()).unwrap_err().to_string();
+    assert!(error.contains("seeds"), "{error}");
 }
