@@ -67,12 +67,6 @@ pub struct ServeArgs {
     /// Checkpoints kept besides phase ends and the latest.
     #[arg(long, env = "HOVER_KEEP_LAST", default_value_t = 5)]
     pub keep_last: usize,
-    /// Policy steps of the evaluation phase.
-    #[arg(long, env = "HOVER_EVAL_STEPS", default_value_t = 500)]
-    pub eval_steps: usize,
-    /// Environments of the evaluation phase.
-    #[arg(long, env = "HOVER_EVAL_ENVS", default_value_t = 8)]
-    pub eval_envs: usize,
 }
 
 #[derive(Debug, Args)]
@@ -93,9 +87,6 @@ pub struct RunArgs {
     /// Environments per actor (default: the config's `env.num_envs`).
     #[arg(long)]
     pub num_envs: Option<usize>,
-    /// Policy steps of the evaluation phase.
-    #[arg(long, default_value_t = 500)]
-    pub eval_steps: usize,
 }
 
 #[derive(Debug, Args, Clone)]

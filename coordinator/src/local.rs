@@ -177,8 +177,6 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             format!("127.0.0.1:{coordinator_port}"),
             s("--token"),
             token.clone(),
-            s("--eval-steps"),
-            args.eval_steps.to_string(),
         ],
         &logs,
     );

@@ -45,8 +45,6 @@ fn serve(args: &ServeArgs) -> Result<()> {
         token: args.token.clone(),
         heartbeat_interval: std::time::Duration::from_millis(args.heartbeat_ms.max(20)),
         keep_last: args.keep_last,
-        evaluation_steps: args.eval_steps,
-        evaluation_envs: args.eval_envs,
         limits: hover_proto::limits::MessageLimits::default(),
     };
     remote::runtime()?.block_on(hover_coordinator::runtime::serve(options))?;

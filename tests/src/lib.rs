@@ -16,7 +16,8 @@ use hover_proto::{RunStatus, StatusReply, StatusRequest};
 
 pub const TOKEN: &str = "test-token";
 
-/// A run config small enough for a test: two environments, a few iterations, tiny networks.
+/// A run config small enough for a test: two environments, a few iterations, tiny networks, clips cut
+/// short in the evaluation phase.
 pub const TINY_CONFIG: &str = r#"
 name = "tiny"
 
@@ -46,6 +47,9 @@ critic_hidden = [32]
 [dagger]
 seed = 1
 hidden = [32]
+
+[evaluation]
+max_clip_seconds = 0.4
 "#;
 
 /// A run long enough to kill a role in the middle of the oracle phase: checkpoints every 2 iterations.
@@ -155,7 +159,6 @@ pub struct LocalRun {
     pub coordinator_port: u16,
     pub learner_port: u16,
     pub processes: Vec<Process>,
-    pub eval_steps: usize,
 }
 
 impl LocalRun {
@@ -168,7 +171,6 @@ impl LocalRun {
             coordinator_port: free_port(),
             learner_port: free_port(),
             processes: Vec::new(),
-            eval_steps: 20,
         }
     }
 
@@ -198,10 +200,6 @@ impl LocalRun {
             TOKEN,
             "--heartbeat-ms",
             "200",
-            "--eval-steps",
-            &self.eval_steps.to_string(),
-            "--eval-envs",
-            "2",
         ]
         .map(String::from)
         .to_vec();

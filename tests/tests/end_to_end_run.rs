@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use hover_coordinator::checkpoints::{CheckpointStore, Retention};
+use hover_coordinator::evaluation::read_eval_file;
 use hover_core::policy::MlpPolicy;
 use hover_proto::RunStatus;
 use hover_tests::{run_status, wait_for, LocalRun, TINY_CONFIG};
@@ -47,11 +48,15 @@ fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
         let target = if phase == "oracle" { 3 } else { 2 };
         assert_eq!(end.iteration, target, "{phase}");
     }
-    let report: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(run.run_dir().join("evaluation.json")).unwrap()).unwrap();
-    let survival = report["metrics"]["survival"].as_f64().unwrap();
-    assert!((0.0..=1.0).contains(&survival), "{report}");
-    assert!(report["metrics"]["mpjpe_mm"].as_f64().unwrap() > 0.0, "{report}");
+    // The evaluation phase's merged results, in the form `hover report` reads.
+    let evaluation = read_eval_file(&run.run_dir().join("evaluation.json")).unwrap();
+    assert_eq!(evaluation.results.modes.len(), 8, "{:?}", evaluation.results.modes);
+    for mode in &evaluation.results.modes {
+        let all = &mode.summary.mean.all;
+        assert!((0.0..=1.0).contains(&all.survival), "{}: {all:?}", mode.mode);
+        assert!(all.mpjpe_mm > 0.0, "{}: {all:?}", mode.mode);
+    }
+    assert_eq!(evaluation.results.switches.len(), 2);
     let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
     assert!(csv.starts_with("iteration,Train/mean_reward"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + 3, "{csv}");

@@ -1,9 +1,11 @@
 //! The actor role of the distributed runtime: registers with the coordinator, pulls the acting policy
 //! from the learner, steps its vectorised environment and streams trajectory chunks tagged with the
-//! policy version that produced them. It acts with `hover_core::policy` (no libtorch).
+//! policy version that produced them. It acts with `hover_core::policy` (no libtorch). In the evaluation
+//! phase it evaluates units of the run's evaluation, leased from the coordinator (`evaluation`).
 
 mod chunk;
 mod config;
+mod evaluation;
 mod gaussian;
 mod spec;
 mod worker;
@@ -32,6 +34,8 @@ pub enum ActorError {
     Env(#[from] crate::env::EnvError),
     #[error("motions: {0}")]
     Motion(#[from] hover_core::motion::MotionError),
+    #[error("evaluation: {0}")]
+    Eval(#[from] crate::eval::EvalError),
     #[error("run config from the coordinator: {0}")]
     Config(String),
     #[error("the coordinator refused this actor: {0}")]

@@ -1,5 +1,6 @@
 //! The actor's loop: register, follow the run's phase, pull policies, roll out, stream chunks with
-//! credit-based backpressure; reconnect with exponential backoff on any transport failure.
+//! credit-based backpressure, evaluate units in the evaluation phase; reconnect with exponential backoff
+//! on any transport failure.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -23,6 +24,7 @@ use tokio_stream::StreamExt;
 
 use super::chunk::{encode_rollout, ChunkTag, Rollout, RolloutStep};
 use super::config::{phase_observations, RolloutConfig};
+use super::evaluation::EvaluationPhase;
 use super::gaussian::GaussianSampler;
 use super::spec::env_spec;
 use super::ActorError;
@@ -154,7 +156,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         counters.clone(),
         run_tx,
     ));
-    let result = follow_phases(options, &id, &model, &config, &auth, run_rx, &counters).await;
+    let result = follow_phases(options, &id, &model, &config, &auth, &coordinator, run_rx, &counters).await;
     heartbeat.abort();
     result
 }
@@ -203,12 +205,14 @@ async fn heartbeats(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 async fn follow_phases(
     options: &ActorOptions,
     id: &str,
     model: &RobotModel,
     config: &RolloutConfig,
     auth: &AttachBearer,
+    coordinator: &CoordinatorClient<AuthChannel>,
     mut run: watch::Receiver<(RunState, String)>,
     counters: &Arc<Mutex<Counters>>,
 ) -> Result<(), ActorError> {
@@ -219,6 +223,18 @@ async fn follow_phases(
         if status == RunStatus::Completed || status == RunStatus::Failed {
             println!("actor {id}: run {}: done", status.as_str_name());
             return Ok(());
+        }
+        if status == RunStatus::Running && phase.kind() == PhaseKind::Evaluation {
+            let evaluation = EvaluationPhase {
+                coordinator: coordinator.clone(),
+                id,
+                model,
+                motions: config.motions.load(model)?,
+                limits: options.limits,
+                epoch: state.epoch,
+            };
+            evaluation.run(&mut run).await?;
+            continue;
         }
         let trains = matches!(phase.kind(), PhaseKind::OraclePpo | PhaseKind::DistillDagger);
         if status != RunStatus::Running || !trains || learner.is_empty() {

@@ -1,9 +1,10 @@
 //! The coordinator's side of the distributed runtime: the phase pipeline of the run config, the
 //! registry of actors and learner with health checks, the run state persisted atomically in the run
 //! directory (so a restarted coordinator carries on), the checkpoint RPCs backed by the checkpoint store,
-//! and a small evaluation phase.
+//! and the evaluation phase, whose units the actors evaluate.
 
-pub mod evaluation;
+pub mod eval_phase;
+pub mod eval_pool;
 pub mod plan;
 pub mod registry;
 pub mod serve;

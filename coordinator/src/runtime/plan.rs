@@ -1,6 +1,7 @@
 //! The phase pipeline of a run config: oracle PPO, then DAgger distillation, then evaluation. The
 //! coordinator reads only the run's name and schedule; the roles read the rest of the same TOML.
 
+use hover_actor::eval::EvalPhaseConfig;
 use hover_core::schedule::Schedule;
 use hover_proto::PhaseKind;
 use serde::Deserialize;
@@ -28,6 +29,8 @@ pub struct RunPlan {
     pub phases: Vec<PhasePlan>,
     /// The run config (TOML) every participant receives.
     pub config_toml: String,
+    /// What the evaluation phase evaluates (the `[evaluation]` section).
+    pub evaluation: EvalPhaseConfig,
 }
 
 #[derive(Deserialize, Default)]
@@ -35,6 +38,7 @@ pub struct RunPlan {
 struct PipelineView {
     name: Option<String>,
     schedule: Schedule,
+    evaluation: EvalPhaseConfig,
 }
 
 impl RunPlan {
@@ -56,6 +60,12 @@ impl RunPlan {
                 });
             }
         }
+        view.evaluation
+            .eval_config(&Default::default())
+            .map_err(|e| RuntimeError::Config {
+                file: file.to_string(),
+                message: format!("[evaluation]: {e}"),
+            })?;
         let names = |list: &[&str]| list.iter().map(|s| s.to_string()).collect();
         Ok(RunPlan {
             name: view.name.unwrap_or_else(|| "hover".into()),
@@ -83,6 +93,7 @@ impl RunPlan {
                 },
             ],
             config_toml: text.to_string(),
+            evaluation: view.evaluation,
         })
     }
 }
@@ -111,5 +122,19 @@ mod tests {
             error.to_string().contains("bad.toml") && error.to_string().contains("oracle_minutes"),
             "{error}"
         );
+        let error = RunPlan::from_toml("[evaluation]\nseeds = 0\n", "bad.toml").unwrap_err();
+        assert!(
+            error.to_string().contains("bad.toml") && error.to_string().contains("seeds"),
+            "{error}"
+        );
+        let error = RunPlan::from_toml("[evaluation]\nmax_clip = 1.0\n", "bad.toml").unwrap_err();
+        assert!(error.to_string().contains("max_clip"), "{error}");
+    }
+
+    #[test]
+    fn the_evaluation_section_reaches_the_plan() {
+        let plan = RunPlan::from_toml("[evaluation]\nseeds = 3\nmax_clip_seconds = 0.5\n", "t.toml").unwrap();
+        assert_eq!(plan.evaluation.seeds, 3);
+        assert_eq!(plan.evaluation.max_clip_seconds, Some(0.5));
     }
 }

@@ -72,6 +72,18 @@ impl Registry {
         }
     }
 
+    /// Whether `id` is registered and heard from within `timeout`.
+    pub fn is_alive(&self, id: &str, timeout: Duration) -> bool {
+        self.participants
+            .get(id)
+            .is_some_and(|p| p.last_heartbeat.elapsed() < timeout)
+    }
+
+    /// The role `id` registered with, if it is registered.
+    pub fn role_of(&self, id: &str) -> Option<Role> {
+        self.participants.get(id).map(|p| p.role)
+    }
+
     /// The address of the most recently heard-from live learner.
     pub fn learner_address(&self, timeout: Duration) -> Option<String> {
         self.participants
@@ -142,5 +154,9 @@ mod tests {
             Some("http://l:1")
         );
         assert_eq!(registry.infos(Duration::from_secs(5)).len(), 3);
+        assert!(registry.is_alive(&a, Duration::from_secs(5)));
+        assert!(!registry.is_alive(&a, Duration::ZERO));
+        assert!(!registry.is_alive("actor-99", Duration::from_secs(5)));
+        assert_eq!(registry.role_of(&b), Some(Role::Actor));
     }
 }

@@ -6,16 +6,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use bytes::Bytes;
 use hover_actor::role::{env_spec, RolloutConfig};
 use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transport;
-use hover_proto::CheckpointMeta;
 use tokio_stream::wrappers::TcpListenerStream;
 
-use super::evaluation::{evaluate_student, EVALUATION_FILE};
 use super::service::{CoordinatorService, Run};
 use super::{PersistedRun, RunPlan, RuntimeError};
 use crate::checkpoints::{CheckpointStore, Retention};
@@ -34,9 +31,6 @@ pub struct ServeOptions {
     pub token: String,
     pub heartbeat_interval: Duration,
     pub keep_last: usize,
-    /// Policy steps and environments of the evaluation phase.
-    pub evaluation_steps: usize,
-    pub evaluation_envs: usize,
     pub limits: MessageLimits,
 }
 
@@ -118,22 +112,27 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
         .add_service(service)
         .serve_with_incoming(TcpListenerStream::new(listener));
     println!("coordinator: listening on {bound}");
-    let ticker = tokio::spawn(pipeline(run, options.evaluation_steps, options.evaluation_envs));
+    let ticker = tokio::spawn(pipeline(run));
     let result = server.await.map_err(|e| RuntimeError::Serve(e.to_string()));
     ticker.abort();
     result
 }
 
-/// Drives the phase pipeline: time limits, the learner's progress, the evaluation phase.
-async fn pipeline(run: Arc<Run>, evaluation_steps: usize, evaluation_envs: usize) {
+/// Drives the phase pipeline: time limits, the learner's progress, the start of the evaluation phase
+/// (its units are then leased to actors through the service).
+async fn pipeline(run: Arc<Run>) {
     loop {
         tokio::time::sleep(Duration::from_millis(200)).await;
         match run.tick() {
             Ok(true) => {
                 let run = run.clone();
                 tokio::task::spawn_blocking(move || {
-                    if let Err(error) = evaluate(&run, evaluation_steps, evaluation_envs) {
-                        let _ = run.fail(format!("evaluation: {error}"));
+                    let epoch = run.run_state().epoch;
+                    match super::eval_phase::prepare(&run, epoch) {
+                        Ok(pool) => run.install_pool(pool),
+                        Err(error) => {
+                            let _ = run.fail(format!("evaluation: {error}"));
+                        }
                     }
                 });
             }
@@ -141,36 +140,4 @@ async fn pipeline(run: Arc<Run>, evaluation_steps: usize, evaluation_envs: usize
             Err(error) => println!("coordinator: {error}"),
         }
     }
-}
-
-/// Evaluates the newest student checkpoint and stores the report as the evaluation phase's checkpoint.
-fn evaluate(run: &Run, steps: usize, environments: usize) -> Result<(), RuntimeError> {
-    let listing = run.store.list()?;
-    let student = listing
-        .checkpoints
-        .iter()
-        .filter(|m| m.phase == "distill")
-        .max_by_key(|m| (m.phase_end, m.iteration, m.created_unix_ms))
-        .ok_or_else(|| RuntimeError::Evaluation("no student (distill) checkpoint in the store".into()))?;
-    let checkpoint = run.store.read(&student.id)?;
-    let policy = checkpoint
-        .file("policy.safetensors")
-        .ok_or_else(|| RuntimeError::Evaluation(format!("checkpoint {} has no policy.safetensors", student.id)))?;
-    println!("coordinator: evaluating student checkpoint {}", student.id);
-    let report = evaluate_student(&run.plan.config_toml, policy, &student.id, steps, environments)?;
-    let json = serde_json::to_vec_pretty(&report).map_err(|e| RuntimeError::Evaluation(e.to_string()))?;
-    crate::checkpoints::durable::replace_file(&run.run_dir, EVALUATION_FILE, &json)?;
-    println!(
-        "coordinator: evaluation: {} episodes, survival {:.3}, E_mpjpe {:.1} mm",
-        report.metrics.episodes, report.metrics.survival, report.metrics.mpjpe_mm
-    );
-    let meta = CheckpointMeta {
-        run: run.plan.name.clone(),
-        phase: "evaluation".into(),
-        iteration: steps as u64,
-        phase_end: true,
-        ..Default::default()
-    };
-    run.store_checkpoint(&meta, &[(EVALUATION_FILE.to_string(), Bytes::from(json))])?;
-    run.phase_finished("evaluation")
 }

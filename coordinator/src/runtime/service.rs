@@ -10,22 +10,26 @@ use hover_proto::env_spec::check_env_spec;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::{reassemble, split, unpack_checkpoint_files};
 use hover_proto::{
-    CheckpointChunk, CheckpointHeader, CheckpointMeta, ControlPhaseRequest, EnvSpec, HeartbeatReply, HeartbeatRequest,
-    ListCheckpointsReply, ListCheckpointsRequest, PhaseControl, PhaseKind, PullCheckpointRequest, RegisterReply,
-    RegisterRequest, Role, RunConfigReply, RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest,
-    UploadCheckpointReply, WatchRunRequest,
+    CheckpointChunk, CheckpointHeader, CheckpointMeta, ClaimEvaluationReply, ClaimEvaluationRequest,
+    ControlPhaseRequest, EnvSpec, HeartbeatReply, HeartbeatRequest, ListCheckpointsReply, ListCheckpointsRequest,
+    PhaseControl, PhaseKind, PullCheckpointRequest, RegisterReply, RegisterRequest, Role, RunConfigReply,
+    RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest, SubmitEvaluationReply,
+    SubmitEvaluationRequest, UploadCheckpointReply, WatchRunRequest,
 };
 use tokio::sync::watch;
 use tokio_stream::wrappers::WatchStream;
 use tonic::codegen::BoxStream;
 use tonic::{Request, Response, Status, Streaming};
 
+use super::eval_pool::{EvalPool, PoolError, Submitted};
 use super::registry::Registry;
 use super::{PersistedRun, RunPlan, RuntimeError};
 use crate::checkpoints::{CheckpointRequest, CheckpointStore, StoreError};
 
 /// Largest checkpoint accepted in an upload (bytes).
 const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
+/// How long an actor waits before asking again when no evaluation unit is free.
+const EVALUATION_RETRY_MS: u32 = 250;
 
 /// The run: plan, persisted state, participants, checkpoints.
 pub struct Run {
@@ -44,7 +48,10 @@ struct Inner {
     registry: Registry,
     last_tick: Instant,
     last_persist: Instant,
+    /// The evaluation phase's preparation has started (this epoch).
     evaluating: bool,
+    /// The evaluation phase's units, once prepared.
+    pool: Option<EvalPool>,
 }
 
 impl Run {
@@ -71,6 +78,7 @@ impl Run {
                 last_tick: Instant::now(),
                 last_persist: Instant::now(),
                 evaluating: false,
+                pool: None,
             }),
             broadcast,
         }
@@ -117,6 +125,7 @@ impl Run {
         inner.state.phase_running_s = 0.0;
         inner.state.end_requested = false;
         inner.evaluating = false;
+        inner.pool = None;
         if inner.state.phase_index >= self.plan.phases.len() {
             inner.state.phase_index = self.plan.phases.len() - 1;
             inner.state.set_status(RunStatus::Completed);
@@ -147,6 +156,7 @@ impl Run {
         let elapsed = now.duration_since(inner.last_tick).as_secs_f64();
         inner.last_tick = now;
         inner.registry.forget_silent(self.alive_timeout() * 30);
+        self.release_dead_leases(&mut inner);
         let running = inner.state.status() == RunStatus::Running;
         let Some(phase) = self.plan.phases.get(inner.state.phase_index).cloned() else {
             return Ok(false);
@@ -178,6 +188,126 @@ impl Run {
             self.changed(&mut inner)?;
         }
         Ok(start_evaluation)
+    }
+
+    /// Frees the evaluation units of actors that stopped heartbeating.
+    fn release_dead_leases(&self, inner: &mut Inner) {
+        let timeout = self.alive_timeout();
+        let Inner { pool, registry, .. } = inner;
+        if let Some(pool) = pool.as_mut() {
+            for (unit, actor) in pool.release_dead(|actor| registry.is_alive(actor, timeout)) {
+                println!("coordinator: {actor} went silent; evaluation unit {unit} is free again");
+            }
+        }
+    }
+
+    /// Installs the prepared units of the evaluation phase of `pool.epoch` (ignored when the run has moved on).
+    pub fn install_pool(&self, pool: EvalPool) {
+        let mut inner = self.lock();
+        let phase = self.plan.phases.get(inner.state.phase_index);
+        if inner.state.epoch == pool.epoch && phase.is_some_and(|p| p.kind == PhaseKind::Evaluation) {
+            inner.pool = Some(pool);
+        }
+    }
+
+    /// The evaluation phase's epoch; FAILED_PRECONDITION outside it (or while the run is not running).
+    fn evaluation_epoch(&self, inner: &Inner) -> Result<u64, Status> {
+        let phase = self.plan.phases.get(inner.state.phase_index);
+        let status = inner.state.status();
+        if status != RunStatus::Running || !phase.is_some_and(|p| p.kind == PhaseKind::Evaluation) {
+            return Err(Status::failed_precondition(format!(
+                "the run is not evaluating (phase {}, {})",
+                phase.map_or("?", |p| p.name.as_str()),
+                status.as_str_name()
+            )));
+        }
+        Ok(inner.state.epoch)
+    }
+
+    fn known_actor(inner: &Inner, id: &str) -> Result<(), Status> {
+        if inner.registry.role_of(id) == Some(Role::Actor) {
+            Ok(())
+        } else {
+            Err(Status::not_found(format!(
+                "assigned_id {id:?} is no registered actor: register again"
+            )))
+        }
+    }
+
+    /// Leases an evaluation unit to actor `id`.
+    pub fn claim_evaluation(&self, id: &str) -> Result<ClaimEvaluationReply, Status> {
+        let mut inner = self.lock();
+        Self::known_actor(&inner, id)?;
+        let epoch = self.evaluation_epoch(&inner)?;
+        self.release_dead_leases(&mut inner);
+        let none = ClaimEvaluationReply {
+            epoch,
+            retry_after_ms: EVALUATION_RETRY_MS,
+            ..Default::default()
+        };
+        let Some(pool) = inner.pool.as_mut() else {
+            return Ok(none);
+        };
+        let checkpoint_id = pool.checkpoint_id.clone();
+        match pool.claim(id) {
+            Some(lease) => {
+                println!("coordinator: evaluation unit {} leased to {id}", lease.unit);
+                Ok(ClaimEvaluationReply {
+                    unit_id: lease.unit,
+                    epoch,
+                    checkpoint_id,
+                    eval_config_json: lease.config_json,
+                    retry_after_ms: 0,
+                })
+            }
+            None => Ok(none),
+        }
+    }
+
+    /// Takes a unit's results; returns the reply and, when this completed the evaluation, the pool to
+    /// merge (handed out once).
+    pub fn submit_evaluation(
+        &self,
+        request: &SubmitEvaluationRequest,
+    ) -> Result<(SubmitEvaluationReply, Option<EvalPool>), Status> {
+        let mut inner = self.lock();
+        Self::known_actor(&inner, &request.assigned_id)?;
+        let epoch = self.evaluation_epoch(&inner)?;
+        let pool = inner
+            .pool
+            .as_mut()
+            .ok_or_else(|| Status::failed_precondition("the evaluation phase has no units yet"))?;
+        let outcome = pool
+            .submit(&request.assigned_id, request.epoch, &request.unit_id, &request.results_json)
+            .map_err(|e| match e {
+                PoolError::WrongEpoch { .. } => Status::failed_precondition(e.to_string()),
+                PoolError::UnknownUnit { .. } => Status::not_found(e.to_string()),
+                _ => Status::invalid_argument(e.to_string()),
+            })?;
+        let (done, total) = pool.progress();
+        let mut reply = SubmitEvaluationReply {
+            accepted: true,
+            reason: String::new(),
+            units_done: done as u32,
+            units_total: total as u32,
+        };
+        match outcome {
+            Submitted::Accepted => println!(
+                "coordinator: evaluation unit {} done by {} ({done}/{total}, epoch {epoch})",
+                request.unit_id, request.assigned_id
+            ),
+            Submitted::Duplicate { first_by } => {
+                reply.accepted = false;
+                reply.reason = format!("unit {} was already submitted by {first_by}", request.unit_id);
+            }
+        }
+        let complete = if pool.is_complete() && !pool.finishing {
+            pool.finishing = true;
+            Some(pool.clone())
+        } else {
+            None
+        };
+        Ok((reply, complete))
     }
 
     fn control(&self, action: PhaseControl) -> Result<RunState, Status> {
@@ -390,5 +520,30 @@ impl Coordinator for CoordinatorService {
     async fn control_phase(&self, request: Request<ControlPhaseRequest>) -> Result<Response<RunState>, Status> {
         let action = request.into_inner().action();
         self.run.control(action).map(Response::new)
+    }
+
+    async fn claim_evaluation(
+        &self,
+        request: Request<ClaimEvaluationRequest>,
+    ) -> Result<Response<ClaimEvaluationReply>, Status> {
+        self.run
+            .claim_evaluation(&request.into_inner().assigned_id)
+            .map(Response::new)
+    }
+
+    async fn submit_evaluation(
+        &self,
+        request: Request<SubmitEvaluationRequest>,
+    ) -> Result<Response<SubmitEvaluationReply>, Status> {
+        let (reply, complete) = self.run.submit_evaluation(&request.into_inner())?;
+        if let Some(pool) = complete {
+            let run = self.run.clone();
+            tokio::task::spawn_blocking(move || {
+                if let Err(error) = super::eval_phase::finish(&run, &pool) {
+                    let _ = run.fail(format!("evaluation: {error}"));
+                }
+            });
+        }
+        Ok(Response::new(reply))
     }
 }
