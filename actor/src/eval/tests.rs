@@ -279,6 +279,9 @@ fn the_phase_section_sets_seeds_clip_length_and_switches() {
         seeds: 0,
         ..EvalPhaseConfig::default()
     };
-    let error = bad.eval_config(&crate::env::EnvConfig::default()).unwrap_err().to_string();
+    let error = bad
+        .eval_config(&crate::env::EnvConfig::default())
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("seeds"), "{error}");
 }

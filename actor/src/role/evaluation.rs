@@ -49,7 +49,10 @@ impl EvaluationPhase<'_> {
         let mut evaluated = 0usize;
         loop {
             if self.moved_on(run) {
-                println!("actor {}: evaluation phase over ({evaluated} units evaluated here)", self.id);
+                println!(
+                    "actor {}: evaluation phase over ({evaluated} units evaluated here)",
+                    self.id
+                );
                 return Ok(());
             }
             let claim = match self
@@ -92,11 +95,10 @@ impl EvaluationPhase<'_> {
                 self.id, claim.unit_id, claim.checkpoint_id
             );
             let (label, model, motions) = (self.id.to_string(), self.model.clone(), self.motions.clone());
-            let results = tokio::task::spawn_blocking(move || {
-                evaluate_policy_bytes(&label, &policy, &model, motions, &config)
-            })
-            .await
-            .map_err(|e| ActorError::Protocol(format!("evaluation task: {e}")))??;
+            let results =
+                tokio::task::spawn_blocking(move || evaluate_policy_bytes(&label, &policy, &model, motions, &config))
+                    .await
+                    .map_err(|e| ActorError::Protocol(format!("evaluation task: {e}")))??;
             let results_json = serde_json::to_string(&results)
                 .map_err(|e| ActorError::Protocol(format!("evaluation unit {}: {e}", claim.unit_id)))?;
             if results_json.len() + SUBMISSION_OVERHEAD_BYTES > self.limits.max_encoding() {

@@ -41,7 +41,8 @@ pub fn prepare(run: &Run, epoch: u64) -> Result<EvalPool, RuntimeError> {
         .file(POLICY_FILE)
         .ok_or_else(|| error(format!("checkpoint {} has no {POLICY_FILE}", chosen.id)))?;
     let policy = MlpPolicy::from_safetensors(bytes).map_err(|e| error(format!("checkpoint {}: {e}", chosen.id)))?;
-    let input = policy_input(&policy, &RobotModel::h1()).map_err(|e| error(format!("checkpoint {}: {e}", chosen.id)))?;
+    let input =
+        policy_input(&policy, &RobotModel::h1()).map_err(|e| error(format!("checkpoint {}: {e}", chosen.id)))?;
     let rollout = RolloutConfig::from_toml(&run.plan.config_toml)?;
     let whole = run
         .plan

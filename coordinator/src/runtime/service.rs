@@ -13,8 +13,8 @@ use hover_proto::{
     CheckpointChunk, CheckpointHeader, CheckpointMeta, ClaimEvaluationReply, ClaimEvaluationRequest,
     ControlPhaseRequest, EnvSpec, HeartbeatReply, HeartbeatRequest, ListCheckpointsReply, ListCheckpointsRequest,
     PhaseControl, PhaseKind, PullCheckpointRequest, RegisterReply, RegisterRequest, Role, RunConfigReply,
-    RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest, SubmitEvaluationReply,
-    SubmitEvaluationRequest, UploadCheckpointReply, WatchRunRequest,
+    RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest, SubmitEvaluationReply, SubmitEvaluationRequest,
+    UploadCheckpointReply, WatchRunRequest,
 };
 use tokio::sync::watch;
 use tokio_stream::wrappers::WatchStream;
@@ -278,7 +278,12 @@ impl Run {
             .as_mut()
             .ok_or_else(|| Status::failed_precondition("the evaluation phase has no units yet"))?;
         let outcome = pool
-            .submit(&request.assigned_id, request.epoch, &request.unit_id, &request.results_json)
+            .submit(
+                &request.assigned_id,
+                request.epoch,
+                &request.unit_id,
+                &request.results_json,
+            )
             .map_err(|e| match e {
                 PoolError::WrongEpoch { .. } => Status::failed_precondition(e.to_string()),
                 PoolError::UnknownUnit { .. } => Status::not_found(e.to_string()),

@@ -152,6 +152,8 @@ impl std::str::FromStr for NamedMode {
     type Err = UnknownMode;
 
     fn from_str(name: &str) -> Result<NamedMode, UnknownMode> {
-        NamedMode::from_name(name.trim()).ok_or_else(|| UnknownMode { name: name.trim().to_string() })
+        NamedMode::from_name(name.trim()).ok_or_else(|| UnknownMode {
+            name: name.trim().to_string(),
+        })
     }
 }

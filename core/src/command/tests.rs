@@ -471,7 +471,10 @@ fn modes_parse_from_their_names_in_any_case_and_unknown_names_list_the_known_one
     }
     assert_eq!(" omnih2o ".parse::<NamedMode>(), Ok(NamedMode::OmniH2o));
     let error = "omni".parse::<NamedMode>().unwrap_err().to_string();
-    assert!(error.contains("'omni'") && error.contains("two_hands, head, full"), "{error}");
+    assert!(
+        error.contains("'omni'") && error.contains("two_hands, head, full"),
+        "{error}"
+    );
 }
 
 #[test]

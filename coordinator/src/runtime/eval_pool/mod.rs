@@ -50,14 +50,22 @@ pub enum PoolError {
 pub enum Submitted {
     Accepted,
     /// The unit was already in: these results are ignored.
-    Duplicate { first_by: String },
+    Duplicate {
+        first_by: String,
+    },
 }
 
 #[derive(Clone, Debug)]
 enum UnitState {
     Free,
-    Leased { actor: String, since: Instant },
-    Done { record: UnitRecord, results: Box<EvalResults> },
+    Leased {
+        actor: String,
+        since: Instant,
+    },
+    Done {
+        record: UnitRecord,
+        results: Box<EvalResults>,
+    },
 }
 
 #[derive(Clone, Debug)]

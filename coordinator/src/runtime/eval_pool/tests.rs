@@ -1,8 +1,6 @@
 //! Leases, reassignment, duplicate submissions and the merge order, on results built from the units.
 
-use hover_actor::eval::{
-    table_modes, EvalConfig, EvalResults, ModeEvaluation, PolicyInput, Spread, SwitchEvaluation,
-};
+use hover_actor::eval::{table_modes, EvalConfig, EvalResults, ModeEvaluation, PolicyInput, Spread, SwitchEvaluation};
 use hover_core::metrics::TrackingMetrics;
 
 use super::*;
@@ -85,7 +83,10 @@ fn the_lease_of_a_dead_actor_is_reassigned() {
     assert_eq!(freed, vec![(dead.unit.clone(), "actor-1".to_string())]);
     assert_eq!(pool.claim("actor-3").unwrap().unit, dead.unit);
     let json = results_of(&pool, &dead.unit);
-    assert_eq!(pool.submit("actor-3", 7, &dead.unit, &json).unwrap(), Submitted::Accepted);
+    assert_eq!(
+        pool.submit("actor-3", 7, &dead.unit, &json).unwrap(),
+        Submitted::Accepted
+    );
     assert!(pool.is_complete());
     let merged = pool.merge().unwrap();
     let by = merged.units.iter().find(|r| r.unit == dead.unit).unwrap();
@@ -97,7 +98,10 @@ fn a_duplicate_submission_is_ignored_and_the_first_results_kept() {
     let mut pool = pool();
     let lease = pool.claim("actor-1").unwrap();
     let json = results_of(&pool, &lease.unit);
-    assert_eq!(pool.submit("actor-1", 7, &lease.unit, &json).unwrap(), Submitted::Accepted);
+    assert_eq!(
+        pool.submit("actor-1", 7, &lease.unit, &json).unwrap(),
+        Submitted::Accepted
+    );
     assert_eq!(
         pool.submit("actor-2", 7, &lease.unit, &json).unwrap(),
         Submitted::Duplicate {
@@ -116,7 +120,10 @@ fn bad_submissions_are_refused_with_the_reason() {
     assert!(error.contains("epoch 6") && error.contains("epoch 7"), "{error}");
     let error = pool.submit("actor-1", 7, "mode-walk", &json).unwrap_err().to_string();
     assert!(error.contains("mode-walk") && error.contains("mode-exbody"), "{error}");
-    let error = pool.submit("actor-1", 7, &lease.unit, "{ not json").unwrap_err().to_string();
+    let error = pool
+        .submit("actor-1", 7, &lease.unit, "{ not json")
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("results_json") && error.contains("line 1"), "{error}");
     let other = results_of(&pool, "mode-head");
     let error = pool.submit("actor-1", 7, &lease.unit, &other).unwrap_err().to_string();
