@@ -323,7 +323,9 @@ impl PhaseRun<'_> {
                 return Ok(());
             }
             while !window.may_send() {
-                let ack = next_ack(&mut acks).await?;
+                let Some(ack) = self.ack_or_stop(&mut acks, run).await? else {
+                    return Ok(());
+                };
                 self.on_ack(&mut window, &ack)?;
                 if ack.latest_policy_version != held.version {
                     held = pull_policy(&mut client).await?;
@@ -351,7 +353,9 @@ impl PhaseRun<'_> {
             let chunks = encode_rollout(&rollout, &tag, max_envs).map_err(|e| ActorError::Protocol(e.to_string()))?;
             for mut chunk in chunks {
                 while !window.may_send() {
-                    let ack = next_ack(&mut acks).await?;
+                    let Some(ack) = self.ack_or_stop(&mut acks, run).await? else {
+                        return Ok(());
+                    };
                     self.on_ack(&mut window, &ack)?;
                 }
                 chunk.sequence = window.next_to_send().expect("window has room");
@@ -374,6 +378,28 @@ impl PhaseRun<'_> {
             c.policy_version = held.version;
             if !returns.is_empty() {
                 c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+            }
+        }
+    }
+
+    /// The learner's next ack, or `None` once the run moved on: a learner that has left the phase sends
+    /// no more acks, and waiting for one must not keep the actor from the next phase.
+    async fn ack_or_stop(
+        &self,
+        acks: &mut tonic::Streaming<TrajectoryAck>,
+        run: &mut watch::Receiver<(RunState, String)>,
+    ) -> Result<Option<TrajectoryAck>, ActorError> {
+        loop {
+            tokio::select! {
+                ack = next_ack(acks) => return ack.map(Some),
+                changed = run.changed() => {
+                    if changed.is_err() {
+                        return Err(ActorError::Protocol("lost the coordinator".into()));
+                    }
+                    if self.should_stop(run) {
+                        return Ok(None);
+                    }
+                }
             }
         }
     }
