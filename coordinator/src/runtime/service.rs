@@ -214,7 +214,7 @@ impl Run {
     fn evaluation_epoch(&self, inner: &Inner) -> Result<u64, Status> {
         let phase = self.plan.phases.get(inner.state.phase_index);
         let status = inner.state.status();
-        if status != RunStatus::Running || !phase.is_some_and(|p| p.kind == PhaseKind::Evaluation) {
+        if status != RunStatus::Running || phase.is_none_or(|p| p.kind != PhaseKind::Evaluation) {
             return Err(Status::failed_precondition(format!(
                 "the run is not evaluating (phase {}, {})",
                 phase.map_or("?", |p| p.name.as_str()),
