@@ -72,12 +72,6 @@ pub struct ServeArgs {
     /// Checkpoints kept besides phase ends and the latest.
     #[arg(long, env = "HOVER_KEEP_LAST", default_value_t = 5)]
     pub keep_last: usize,
-    /// Policy steps of the evaluation phase.
-    #[arg(long, env = "HOVER_EVAL_STEPS", default_value_t = 500)]
-    pub eval_steps: usize,
-    /// Environments of the evaluation phase.
-    #[arg(long, env = "HOVER_EVAL_ENVS", default_value_t = 8)]
-    pub eval_envs: usize,
     #[command(flatten)]
     pub tls: ServerTlsArgs,
 }
@@ -104,9 +98,6 @@ pub struct RunArgs {
     /// Environments per actor (default: the config's `env.num_envs`).
     #[arg(long)]
     pub num_envs: Option<usize>,
-    /// Policy steps of the evaluation phase.
-    #[arg(long, default_value_t = 500)]
-    pub eval_steps: usize,
     /// TLS on every connection: a self-signed certificate for 127.0.0.1 is written to the run
     /// directory's `tls/` and every role serves or trusts it.
     #[arg(long)]

@@ -165,10 +165,6 @@ fn tiny_run_completes_with_each_role_on_its_own_host() {
             TOKEN,
             "--heartbeat-ms",
             "200",
-            "--eval-steps",
-            "20",
-            "--eval-envs",
-            "2",
         ]),
         &logs,
     );

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use hover_actor::env::EnvConfig;
+use hover_actor::eval::EvalPhaseConfig;
 pub use hover_core::motion::MotionSource;
 use hover_core::overrides::{apply_overrides, OverrideError};
 pub use hover_core::schedule::Schedule;
@@ -24,6 +25,8 @@ pub struct RunConfig {
     pub oracle: OracleConfig,
     pub ppo: PpoConfig,
     pub dagger: DaggerConfig,
+    /// The distributed run's evaluation phase (read by the coordinator; the trainer keeps it with the run).
+    pub evaluation: EvalPhaseConfig,
 }
 
 impl Default for RunConfig {
@@ -36,6 +39,7 @@ impl Default for RunConfig {
             oracle: OracleConfig::default(),
             ppo: PpoConfig::default(),
             dagger: DaggerConfig::default(),
+            evaluation: EvalPhaseConfig::default(),
         }
     }
 }

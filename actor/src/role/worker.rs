@@ -1,5 +1,6 @@
 //! The actor's loop: register, follow the run's phase, pull policies, roll out, stream chunks with
-//! credit-based backpressure; reconnect with exponential backoff on any transport failure.
+//! credit-based backpressure, evaluate units in the evaluation phase; reconnect with exponential backoff
+//! on any transport failure.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -23,6 +24,7 @@ use tokio_stream::StreamExt;
 
 use super::chunk::{encode_rollout, ChunkTag, Rollout, RolloutStep};
 use super::config::{phase_observations, RolloutConfig};
+use super::evaluation::EvaluationPhase;
 use super::gaussian::GaussianSampler;
 use super::spec::env_spec;
 use super::ActorError;
@@ -155,7 +157,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         counters.clone(),
         run_tx,
     ));
-    let result = follow_phases(options, &id, &model, &config, &auth, run_rx, &counters).await;
+    let result = follow_phases(options, &id, &model, &config, &auth, &coordinator, run_rx, &counters).await;
     heartbeat.abort();
     result
 }
@@ -204,12 +206,14 @@ async fn heartbeats(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 async fn follow_phases(
     options: &ActorOptions,
     id: &str,
     model: &RobotModel,
     config: &RolloutConfig,
     auth: &AttachBearer,
+    coordinator: &CoordinatorClient<AuthChannel>,
     mut run: watch::Receiver<(RunState, String)>,
     counters: &Arc<Mutex<Counters>>,
 ) -> Result<(), ActorError> {
@@ -220,6 +224,18 @@ async fn follow_phases(
         if status == RunStatus::Completed || status == RunStatus::Failed {
             println!("actor {id}: run {}: done", status.as_str_name());
             return Ok(());
+        }
+        if status == RunStatus::Running && phase.kind() == PhaseKind::Evaluation {
+            let evaluation = EvaluationPhase {
+                coordinator: coordinator.clone(),
+                id,
+                model,
+                motions: config.motions.load(model)?,
+                limits: options.limits,
+                epoch: state.epoch,
+            };
+            evaluation.run(&mut run).await?;
+            continue;
         }
         let trains = matches!(phase.kind(), PhaseKind::OraclePpo | PhaseKind::DistillDagger);
         if status != RunStatus::Running || !trains || learner.is_empty() {
@@ -307,7 +323,9 @@ impl PhaseRun<'_> {
                 return Ok(());
             }
             while !window.may_send() {
-                let ack = next_ack(&mut acks).await?;
+                let Some(ack) = self.ack_or_stop(&mut acks, run).await? else {
+                    return Ok(());
+                };
                 self.on_ack(&mut window, &ack)?;
                 if ack.latest_policy_version != held.version {
                     held = pull_policy(&mut client).await?;
@@ -335,7 +353,9 @@ impl PhaseRun<'_> {
             let chunks = encode_rollout(&rollout, &tag, max_envs).map_err(|e| ActorError::Protocol(e.to_string()))?;
             for mut chunk in chunks {
                 while !window.may_send() {
-                    let ack = next_ack(&mut acks).await?;
+                    let Some(ack) = self.ack_or_stop(&mut acks, run).await? else {
+                        return Ok(());
+                    };
                     self.on_ack(&mut window, &ack)?;
                 }
                 chunk.sequence = window.next_to_send().expect("window has room");
@@ -358,6 +378,28 @@ impl PhaseRun<'_> {
             c.policy_version = held.version;
             if !returns.is_empty() {
                 c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+            }
+        }
+    }
+
+    /// The learner's next ack, or `None` once the run moved on: a learner that has left the phase sends
+    /// no more acks, and waiting for one must not keep the actor from the next phase.
+    async fn ack_or_stop(
+        &self,
+        acks: &mut tonic::Streaming<TrajectoryAck>,
+        run: &mut watch::Receiver<(RunState, String)>,
+    ) -> Result<Option<TrajectoryAck>, ActorError> {
+        loop {
+            tokio::select! {
+                ack = next_ack(acks) => return ack.map(Some),
+                changed = run.changed() => {
+                    if changed.is_err() {
+                        return Err(ActorError::Protocol("lost the coordinator".into()));
+                    }
+                    if self.should_stop(run) {
+                        return Ok(None);
+                    }
+                }
             }
         }
     }
