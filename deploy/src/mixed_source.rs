@@ -5,7 +5,7 @@
 
 use hover_core::command::NamedMode;
 
-use crate::command_mode::{mode_from_name, mode_names, ModeMasks};
+use crate::command_mode::ModeMasks;
 use crate::command_source::{CommandError, CommandLayout, CommandSource, ElementSample};
 
 /// `owner`'s elements from `owner`, every other element from `rest`.
@@ -65,13 +65,13 @@ pub fn owned_elements(names: &[String], layout: &CommandLayout, masks: &ModeMask
     for name in names.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
         if let Some(index) = layout.index_of(name) {
             owned[index] = true;
-        } else if let Some(mode) = mode_from_name(name) {
+        } else if let Some(mode) = NamedMode::from_name(name) {
             select_mode(&mut owned, masks, mode);
         } else {
             return Err(CommandError::Layout(format!(
                 "'{name}' is neither a command element ({}) nor a mode ({})",
                 layout.names().collect::<Vec<_>>().join(", "),
-                mode_names().join(", ")
+                NamedMode::names().join(", ")
             )));
         }
     }

@@ -12,7 +12,6 @@ use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transport::{self, ServerTls};
-use hover_proto::CheckpointMeta;
 use tokio_stream::wrappers::TcpListenerStream;
 
 use super::service::{CoordinatorService, Run};
