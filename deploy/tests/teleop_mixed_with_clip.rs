@@ -15,9 +15,7 @@ use hover_deploy::clip_player::ClipPlayer;
 use hover_deploy::command_mode::ModeMasks;
 use hover_deploy::command_source::{CommandBuffer, CommandSource};
 use hover_deploy::mixed_source::{owned_elements, MixedSource};
-use hover_deploy::teleop::{CommandFrame, ElementUpdate, TeleopClient, TeleopService};
-use tokio::sync::mpsc;
-use tokio_stream::wrappers::{ReceiverStream, TcpListenerStream};
+use hover_deploy::teleop::{CommandFrame, ElementUpdate, TeleopService};
 
 fn names(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
@@ -83,23 +81,7 @@ fn a_stream_owning_the_hands_is_masked_when_it_stops_while_the_clip_goes_on() {
     assert!(!command.mask[left] && !command.mask[right]);
     assert!(clip_elements.iter().all(|&i| command.mask[i]));
 
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .unwrap();
-    let listener = runtime.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
-    let address = listener.local_addr().unwrap();
-    runtime.spawn(
-        tonic::transport::Server::builder()
-            .add_service(service.into_server())
-            .serve_with_incoming(TcpListenerStream::new(listener)),
-    );
-    let (frames, receiver) = mpsc::channel::<CommandFrame>(8);
-    runtime.spawn(async move {
-        let mut client = TeleopClient::connect(format!("http://{address}")).await.unwrap();
-        client.stream_commands(ReceiverStream::new(receiver)).await.unwrap()
-    });
+    let stream = common::teleop::serve_on_loopback(service);
 
     // t = 0.02: the stream sends both hands; the loop takes them on its next ticks.
     clock_us.store(20_000, Ordering::SeqCst);
@@ -113,7 +95,7 @@ fn a_stream_owning_the_hands_is_masked_when_it_stops_while_the_clip_goes_on() {
             values: vec![0.3, -0.2, 1.0],
         },
     ];
-    runtime.block_on(frames.send(CommandFrame { elements: hands })).unwrap();
+    stream.send(CommandFrame { elements: hands });
     let deadline = Instant::now() + Duration::from_secs(10);
     let mut received = 0;
     while received < 2 {

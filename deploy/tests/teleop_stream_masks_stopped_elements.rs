@@ -12,9 +12,7 @@ use hover_core::command::NamedMode;
 use hover_core::robot::RobotModel;
 use hover_deploy::command_mode::ModeMasks;
 use hover_deploy::command_source::{CommandBuffer, CommandSource, ElementSample};
-use hover_deploy::teleop::{CommandFrame, ElementUpdate, TeleopClient, TeleopService, TeleopSource};
-use tokio::sync::mpsc;
-use tokio_stream::wrappers::{ReceiverStream, TcpListenerStream};
+use hover_deploy::teleop::{CommandFrame, ElementUpdate, TeleopService, TeleopSource};
 
 fn update(name: &str, values: &[f64]) -> ElementUpdate {
     ElementUpdate {
@@ -55,28 +53,8 @@ fn an_element_whose_updates_stop_is_masked_after_the_timeout() {
     let (service, mut source) = TeleopService::new(layout.clone(), clock);
     let mut buffer = CommandBuffer::new(layout, 0.1).unwrap();
 
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .unwrap();
-    let listener = runtime.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
-    let address = listener.local_addr().unwrap();
-    runtime.spawn(
-        tonic::transport::Server::builder()
-            .add_service(service.into_server())
-            .serve_with_incoming(TcpListenerStream::new(listener)),
-    );
-    let (frames, receiver) = mpsc::channel::<CommandFrame>(8);
-    let call = runtime.spawn(async move {
-        let mut client = TeleopClient::connect(format!("http://{address}")).await.unwrap();
-        client
-            .stream_commands(ReceiverStream::new(receiver))
-            .await
-            .unwrap()
-            .into_inner()
-    });
-    let send = |elements: Vec<ElementUpdate>| runtime.block_on(frames.send(CommandFrame { elements })).unwrap();
+    let stream = common::teleop::serve_on_loopback(service);
+    let send = |elements: Vec<ElementUpdate>| stream.send(CommandFrame { elements });
 
     // t = 0: both hands.
     send(vec![
@@ -123,6 +101,7 @@ fn an_element_whose_updates_stop_is_masked_after_the_timeout() {
     let left_range = buffer.layout().range(left);
     assert_eq!(&at_015.values[left_range], &[0.35, 0.2, 1.0]);
 
+    let common::teleop::TeleopStream { runtime, frames, call } = stream;
     drop(frames);
     let summary = runtime.block_on(call).unwrap();
     assert_eq!(summary.frames_received, 3);

@@ -40,13 +40,14 @@ pub struct Summary {
     pub value: Vec<SummaryValue>,
 }
 
-/// `tensorflow.Summary.Value` with a scalar.
+/// `tensorflow.Summary.Value` with a scalar. `simple_value` is a member of the `value` oneof there, so it
+/// is written even when it is zero: a reader ignores a value whose oneof is unset.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct SummaryValue {
     #[prost(string, tag = "1")]
     pub tag: String,
-    #[prost(float, tag = "2")]
-    pub simple_value: f32,
+    #[prost(float, optional, tag = "2")]
+    pub simple_value: Option<f32>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -119,7 +120,7 @@ impl EventWriter {
                 .iter()
                 .map(|(tag, value)| SummaryValue {
                     tag: tag.to_string(),
-                    simple_value: *value as f32,
+                    simple_value: Some(*value as f32),
                 })
                 .collect(),
         };

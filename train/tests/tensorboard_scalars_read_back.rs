@@ -33,7 +33,11 @@ fn scalars_read_back_with_tags_steps_and_values() {
         let Some(EventContent::Summary(summary)) = &event.content else {
             panic!("event at step {step} has no summary");
         };
-        let read: Vec<(&str, f32)> = summary.value.iter().map(|v| (v.tag.as_str(), v.simple_value)).collect();
+        let read: Vec<(&str, f32)> = summary
+            .value
+            .iter()
+            .map(|v| (v.tag.as_str(), v.simple_value.expect("every value is a scalar")))
+            .collect();
         let expected: Vec<(&str, f32)> = values.iter().map(|(t, v)| (*t, *v as f32)).collect();
         assert_eq!(read, expected);
     }
@@ -46,4 +50,22 @@ fn a_second_writer_in_the_same_directory_gets_its_own_file() {
     let second = EventWriter::create(dir.path()).unwrap();
     assert_ne!(first.path(), second.path());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+/// TensorBoard ignores a `Summary.Value` whose `value` oneof is unset, and proto3 leaves a plain float
+/// field out when it is zero: a curve that was zero (no episode ended yet) went missing.
+#[test]
+fn regression_zero_scalars_are_written_not_left_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut writer = EventWriter::create(dir.path()).unwrap();
+    writer
+        .scalars(0, &[("Train/mean_reward", 0.0), ("Loss/kl", -0.0)])
+        .unwrap();
+    let events = read_events(writer.path()).unwrap();
+    let Some(EventContent::Summary(summary)) = &events[1].content else {
+        panic!("no summary");
+    };
+    for value in &summary.value {
+        assert_eq!(value.simple_value, Some(0.0), "{} is present on the wire", value.tag);
+    }
 }

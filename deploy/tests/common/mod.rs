@@ -3,6 +3,7 @@
 
 pub mod first_order_robot;
 pub mod policies;
+pub mod teleop;
 
 use hover_core::robot::RobotModel;
 use hover_deploy::command_mode::runtime_layout;
