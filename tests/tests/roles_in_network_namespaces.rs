@@ -1,7 +1,7 @@
 //! The tiny run with each role on its own host: coordinator, learner and actor each in a network
 //! namespace of their own, joined by point-to-point veth links, as on three machines. The test talks to
-//! the coordinator over a fourth link, as an operator's machine would. It needs root and `ip netns`; it
-//! says so and passes without running where either is missing.
+//! the coordinator over a fourth link, as an operator's machine would. It needs root, `ip netns` and the
+//! right to create namespaces and veth links; it says so and passes without running where any is missing.
 
 use std::path::Path;
 use std::process::Command;
@@ -137,7 +137,16 @@ fn tiny_run_completes_with_each_role_on_its_own_host() {
     }
     let pid = std::process::id();
     let tag = format!("{}", pid % 10_000);
-    let hosts = make_hosts(&tag, (pid % 250) as u8).expect("setting up the namespaces and links");
+    // Root inside a container may still lack the capabilities namespaces and veth links need.
+    let hosts = match make_hosts(&tag, (pid % 250) as u8) {
+        Ok(hosts) => hosts,
+        Err(reason) => {
+            eprintln!(
+                "skipped: this test puts each role in its own network namespace and could not set them up: {reason}"
+            );
+            return;
+        }
+    };
     let [c, l, a] = [0, 1, 2].map(|i| hosts.namespaces[i].clone());
     let subnet = pid % 250;
     let dir = tempfile::tempdir().unwrap();
