@@ -308,18 +308,23 @@ impl LocalRun {
 
     /// Every log, for a failing assertion's message.
     pub fn logs_text(&self) -> String {
-        let mut text = String::new();
-        if let Ok(entries) = std::fs::read_dir(self.logs()) {
-            for entry in entries.flatten() {
-                text += &format!(
-                    "\n===== {} =====\n{}",
-                    entry.path().display(),
-                    std::fs::read_to_string(entry.path()).unwrap_or_default()
-                );
-            }
-        }
-        text
+        logs_text(&self.logs())
     }
+}
+
+/// Every log file in `dir`, each under its path, for a failing assertion's message.
+pub fn logs_text(dir: &Path) -> String {
+    let mut text = String::new();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for entry in entries.flatten() {
+            text += &format!(
+                "\n===== {} =====\n{}",
+                entry.path().display(),
+                std::fs::read_to_string(entry.path()).unwrap_or_default()
+            );
+        }
+    }
+    text
 }
 
 /// The coordinator's status, or `None` while it cannot be reached.

@@ -8,7 +8,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use hover_proto::RunStatus;
-use hover_tests::{binary, run_status, wait_for, Process, TINY_CONFIG, TOKEN};
+use hover_tests::{binary, logs_text, run_status, wait_for, Process, TINY_CONFIG, TOKEN};
 
 /// Namespaces and links made for the test, removed when dropped (deleting a namespace removes the veth
 /// ends inside it, and with them their peers).
@@ -217,22 +217,7 @@ fn tiny_run_completes_with_each_role_on_its_own_host() {
     let done = wait_for(&operator_view, Duration::from_secs(180), |s| {
         matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
     });
-    let log_text = || {
-        std::fs::read_dir(&logs)
-            .map(|entries| {
-                entries
-                    .flatten()
-                    .map(|e| {
-                        format!(
-                            "\n===== {} =====\n{}",
-                            e.path().display(),
-                            std::fs::read_to_string(e.path()).unwrap_or_default()
-                        )
-                    })
-                    .collect::<String>()
-            })
-            .unwrap_or_default()
-    };
+    let log_text = || logs_text(&logs);
     let done = done.unwrap_or_else(|| panic!("the run did not finish in time{}", log_text()));
     assert_eq!(run_status(&done), RunStatus::Completed, "{}", log_text());
     let learner_log = std::fs::read_to_string(logs.join("learner.log")).unwrap_or_default();
