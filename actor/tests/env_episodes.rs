@@ -50,3 +50,47 @@ fn episodes_end_and_restart_with_statistics() {
     }
     assert_eq!(env.non_finite_resets(), 0);
 }
+
+/// Plays `wave_left_0` from 0.2 s before its end with zero actions and returns the step that ended it:
+/// (terminated, truncated, final critic observation).
+fn clip_end(motion_end: hover_core::termination::MotionEnd) -> (bool, bool, Vec<f32>) {
+    use std::sync::Arc;
+
+    use hover_actor::env::{ActionTargets, EnvConfig, VecEnv};
+    use hover_core::motion::builtin;
+
+    let mut config = EnvConfig {
+        num_envs: 1,
+        action: ActionTargets::Reference,
+        randomization: hover_core::randomization::RandomizationConfig::off(),
+        ..EnvConfig::default()
+    };
+    config.termination.motion_end = motion_end;
+    let library = Arc::new(builtin::library());
+    let clip = library.index_of("wave_left_0").unwrap();
+    let duration = library.clips()[clip].duration();
+    let mut env = VecEnv::new(&hover_core::robot::RobotModel::h1(), &config, library).unwrap();
+    env.begin_episode(0, clip, duration - 0.2, hover_core::command::CommandMask::all(49))
+        .unwrap();
+    let zeros = vec![0.0; env.num_actions()];
+    for _ in 0..20 {
+        let b = env.step(&zeros).unwrap();
+        if let Some((_, stats)) = b.finished.first() {
+            assert_eq!(stats.reason, hover_actor::env::EndReason::MotionEnd);
+            return (b.terminated[0], b.truncated[0], b.final_critic.clone());
+        }
+    }
+    panic!("the clip's end did not end the episode");
+}
+
+#[test]
+fn the_end_of_a_clip_terminates_or_truncates_as_configured() {
+    use hover_core::termination::MotionEnd;
+
+    let (terminated, truncated, _) = clip_end(MotionEnd::Terminal);
+    assert!(terminated && !truncated);
+    // As a truncation, the learner bootstraps from the final critic observation, which is there.
+    let (terminated, truncated, final_critic) = clip_end(MotionEnd::Truncation);
+    assert!(!terminated && truncated);
+    assert!(final_critic.iter().any(|v| *v != 0.0));
+}

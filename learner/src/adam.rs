@@ -38,17 +38,30 @@ impl Adam {
 
     /// One step with learning rate `lr` using the gradients held by `parameters`.
     pub fn step(&mut self, parameters: &mut [&mut Tensor], lr: f64) -> Result<(), LearnerError> {
+        let rates = vec![lr; parameters.len()];
+        self.step_with_rates(parameters, &rates)
+    }
+
+    /// One step with a learning rate per parameter (`rates[i]` for `parameters[i]`).
+    pub fn step_with_rates(&mut self, parameters: &mut [&mut Tensor], rates: &[f64]) -> Result<(), LearnerError> {
+        if rates.len() != parameters.len() {
+            return Err(LearnerError::Config {
+                field: "learning rates",
+                reason: format!("{} rates for {} parameters", rates.len(), parameters.len()),
+            });
+        }
         let _guard = tch::no_grad_guard();
         self.step += 1;
         let AdamConfig { beta1, beta2, epsilon } = self.config;
         let bias_correction1 = 1.0 - beta1.powi(self.step as i32);
         let bias_correction2_sqrt = (1.0 - beta2.powi(self.step as i32)).sqrt();
-        let step_size = lr / bias_correction1;
-        for ((parameter, m), v) in parameters
+        for (((parameter, m), v), lr) in parameters
             .iter_mut()
             .zip(&mut self.first_moments)
             .zip(&mut self.second_moments)
+            .zip(rates)
         {
+            let step_size = lr / bias_correction1;
             let grad = parameter.grad();
             if !grad.defined() {
                 continue;

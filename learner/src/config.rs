@@ -22,7 +22,10 @@ pub enum LearningRateSchedule {
 pub struct NormalizerConfig {
     /// Clip of the normalised value.
     pub clip: f32,
-    /// Added to the variance.
+    /// Added to the variance. 1e-4 floors the denominator at 0.01, as rsl_rl's
+    /// `EmpiricalNormalization` does (ε = 0.01 on the std): a feature that barely varied (a constant up
+    /// to rounding) stays near 0 instead of being blown up to ±clip, where a few such features dominate
+    /// the first layer's input.
     pub epsilon: f32,
 }
 
@@ -30,7 +33,7 @@ impl Default for NormalizerConfig {
     fn default() -> Self {
         Self {
             clip: 5.0,
-            epsilon: 1e-8,
+            epsilon: 1e-4,
         }
     }
 }
@@ -93,6 +96,11 @@ pub struct PpoConfig {
     pub num_mini_batches: usize,
     /// Entropy bonus coefficient.
     pub entropy_coef: f64,
+    /// A fixed learning rate for the policy's log standard deviation instead of the adaptive one. With
+    /// small batches the adaptive rate settles where Adam's near-sign steps on the wide first layer keep
+    /// the KL on target — 1e-5 to 3e-5 on the quickstart — and there the one log-std parameter per joint
+    /// moves at most 0.03 in a thousand updates: σ stays where it started. None: the shared rate.
+    pub std_learning_rate: Option<f64>,
     /// Value loss coefficient.
     pub value_loss_coef: f64,
     /// Clip the value loss around the behaviour values.
@@ -107,6 +115,9 @@ pub struct PpoConfig {
     pub value_normalization: bool,
     /// Observation normalisers of actor and critic.
     pub obs_normalization: NormalizerConfig,
+    /// Samples the return statistics of value normalisation remember: older returns weigh less as new
+    /// ones arrive (the count is capped here), so the scale follows a policy whose returns grow.
+    pub value_normalization_window: f64,
     /// Adam moments.
     pub adam: AdamConfig,
 }
@@ -130,12 +141,14 @@ impl Default for PpoConfig {
             num_learning_epochs: 5,
             num_mini_batches: 4,
             entropy_coef: 0.005,
+            std_learning_rate: None,
             value_loss_coef: 1.0,
             use_clipped_value_loss: true,
             max_grad_norm: 0.2,
             normalize_advantage: true,
             value_normalization: false,
             obs_normalization: NormalizerConfig::default(),
+            value_normalization_window: 100_000.0,
             adam: AdamConfig::default(),
         }
     }
@@ -160,9 +173,13 @@ impl PpoConfig {
         at_least_one("num_learning_epochs", self.num_learning_epochs)?;
         at_least_one("num_mini_batches", self.num_mini_batches)?;
         non_negative("entropy_coef", self.entropy_coef)?;
+        if let Some(rate) = self.std_learning_rate {
+            positive("std_learning_rate", rate)?;
+        }
         non_negative("value_loss_coef", self.value_loss_coef)?;
         positive("max_grad_norm", self.max_grad_norm)?;
         validate_normalizer(&self.obs_normalization)?;
+        positive("value_normalization_window", self.value_normalization_window)?;
         validate_adam(&self.adam)
     }
 }

@@ -290,7 +290,8 @@ impl PpoLearner {
             normalize_in_place(&mut advantages);
         }
         let (old_values, returns) = if self.config.value_normalization {
-            self.value_scale.update(&gae.returns);
+            self.value_scale
+                .update(&gae.returns, self.config.value_normalization_window);
             (
                 self.value_scale.normalize(&batch.values),
                 self.value_scale.normalize(&gae.returns),
@@ -360,8 +361,13 @@ impl PpoLearner {
         if !grad_norm.is_finite() {
             return Err(LearnerError::NonFiniteUpdate { what: "gradient" });
         }
-        self.optimizer
-            .step(&mut self.model.parameters_mut(), self.learning_rate)?;
+        let mut parameters = self.model.parameters_mut();
+        let mut rates = vec![self.learning_rate; parameters.len()];
+        if let (Some(rate), Some(log_std)) = (config.std_learning_rate, rates.last_mut()) {
+            // The log std is the last parameter (`ActorCritic::parameters_mut`).
+            *log_std = rate;
+        }
+        self.optimizer.step_with_rates(&mut parameters, &rates)?;
         Ok(StepStats {
             value_loss: scalar(&value)?,
             surrogate_loss: scalar(&surrogate)?,

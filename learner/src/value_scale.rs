@@ -6,7 +6,8 @@
 //! returns seen so far (MAPPO's ValueNorm without PopArt's weight correction); values are converted
 //! back before GAE, so nothing outside the learner sees the normalised scale.
 
-/// Mean and variance of every return seen, merged batch by batch (Chan et al.'s parallel update).
+/// Mean and variance of the returns seen, merged batch by batch (Chan et al.'s parallel update) with the
+/// past's weight capped at a window of samples, so that the statistics follow returns that change.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValueScale {
     mean: f64,
@@ -48,11 +49,12 @@ impl ValueScale {
         (self.var + EPSILON).sqrt()
     }
 
-    /// Absorbs a batch of returns.
-    pub fn update(&mut self, returns: &[f32]) {
+    /// Absorbs a batch of returns; what came before counts as at most `window` samples.
+    pub fn update(&mut self, returns: &[f32], window: f64) {
         if returns.is_empty() {
             return;
         }
+        self.count = self.count.min(window);
         let n = returns.len() as f64;
         let batch_mean = returns.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
         let batch_var = returns
@@ -94,8 +96,8 @@ mod tests {
     #[test]
     fn merged_batches_give_the_statistics_of_all_returns() {
         let mut scale = ValueScale::default();
-        scale.update(&[1.0, 2.0, 3.0]);
-        scale.update(&[10.0]);
+        scale.update(&[1.0, 2.0, 3.0], 1e9);
+        scale.update(&[10.0], 1e9);
         // All four returns: mean 4, population variance ((9 + 4 + 1 + 36) / 4) = 12.5.
         assert!((scale.mean() - 4.0).abs() < 1e-12);
         assert!((scale.var() - 12.5).abs() < 1e-12);
@@ -103,9 +105,19 @@ mod tests {
     }
 
     #[test]
+    fn the_window_caps_the_weight_of_the_past() {
+        let mut scale = ValueScale::default();
+        scale.update(&[0.0; 1000], 10.0);
+        // The 1000 zeros count as 10 samples against one 11: mean 11 / 11 = 1.
+        scale.update(&[11.0], 10.0);
+        assert!((scale.mean() - 1.0).abs() < 1e-12);
+        assert_eq!(scale.count(), 11.0);
+    }
+
+    #[test]
     fn normalize_and_denormalize_are_inverse() {
         let mut scale = ValueScale::default();
-        scale.update(&[100.0, 140.0, 60.0]);
+        scale.update(&[100.0, 140.0, 60.0], 1e9);
         let returns = [90.0f32, 130.0, -5.0];
         let mut back = scale.normalize(&returns);
         assert!(back.iter().all(|v| v.abs() < 5.0));

@@ -32,9 +32,11 @@ impl PolicyObservation {
             teacher: self == PolicyObservation::Teacher,
             critic: true,
             student: self == PolicyObservation::Student,
+            reference_action: false,
         };
         if self == PolicyObservation::Student {
             env.track_masked_keypoints_only = true;
+            *env = env.clone().for_student_policy();
         }
     }
 

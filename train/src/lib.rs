@@ -18,7 +18,7 @@ use hover_learner::Checkpoint;
 
 pub use baseline::{OracleConfig, PolicyObservation};
 pub use config::{MotionSource, RunConfig, Schedule};
-pub use distill::{distill_student, DistillIteration};
+pub use distill::{distill_student, DistillIteration, LabelConversion};
 pub use log::{tensorboard_tag, CsvLog, EpisodeSummary, ProgressLog, TENSORBOARD_DIR};
 pub use motions::load_motions;
 pub use oracle::{train_oracle, OracleIteration};

@@ -14,10 +14,10 @@ mod slot;
 mod stats;
 mod vec_env;
 
-pub use config::{EnvConfig, ObservationSet};
+pub use config::{ActionScaleRule, ActionTargets, EnvConfig, ObservationSet};
 pub use slot::SlotTiming;
 pub use stats::{EndReason, EpisodeStats};
-pub use vec_env::{StepBuffers, VecEnv};
+pub use vec_env::{CurriculaState, StepBuffers, VecEnv};
 
 use hover_core::validation::ValidationError;
 

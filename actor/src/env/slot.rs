@@ -1,5 +1,6 @@
 //! One environment: a simulated robot, the episode it is in, and the step that advances both.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -8,7 +9,7 @@ use hover_core::math::DVec3;
 use hover_core::motion::MotionLibrary;
 use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
 use hover_core::obs::{ObsNoise, StudentLayout, TeacherLayout};
-use hover_core::randomization::{EpisodeRandomization, EpisodeRandomizer};
+use hover_core::randomization::{delayed_targets_age, EpisodeRandomization, EpisodeRandomizer, PushMode};
 use hover_core::reward::NUM_REWARD_TERMS;
 use hover_core::reward::{FeetTracker, FootEvent, FootState, RewardFunction, RewardInput};
 use hover_core::robot::RobotModel;
@@ -17,7 +18,7 @@ use hover_core::termination::{TerminationCheck, TerminationInput};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::config::EnvConfig;
+use super::config::{ActionTargets, EnvConfig};
 use super::stats::{EndReason, EpisodeStats};
 use super::EnvError;
 use crate::sim::{PhysicsParams, RobotSim};
@@ -36,6 +37,12 @@ pub(crate) struct Shared {
     pub randomizer: EpisodeRandomizer,
     /// The oracle is asked to track every keypoint.
     pub full_mask: CommandMask,
+    /// The model's default joint positions: the centre of default-pose targets.
+    pub default_q: Vec<f64>,
+    /// Radians of target per action unit, per joint ([`EnvConfig::action_scales`]).
+    pub action_scales: Vec<f64>,
+    /// The randomisation curriculum's strength before any episode has ended.
+    pub initial_randomization_strength: f64,
 }
 
 /// One environment's outputs of a step, written in place.
@@ -43,6 +50,8 @@ pub(crate) struct SlotOutput {
     pub teacher: Vec<f32>,
     pub critic: Vec<f32>,
     pub student: Vec<f32>,
+    /// See [`super::ObservationSet::reference_action`].
+    pub reference_action: Vec<f32>,
     /// The critic observation of the state the step ended in, before any reset (for bootstrapping a
     /// truncated episode).
     pub final_critic: Vec<f32>,
@@ -61,6 +70,7 @@ impl SlotOutput {
             teacher: vec![0.0; len(set.teacher, shared.teacher.teacher.len())],
             critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
             student: vec![0.0; len(set.student, shared.student.student.len())],
+            reference_action: vec![0.0; len(set.reference_action, shared.model.num_joints())],
             final_critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
             reward: 0.0,
             reward_terms: [0.0; NUM_REWARD_TERMS],
@@ -81,6 +91,8 @@ struct Episode {
     /// Noise on the student's proprioception (the teacher sees the simulator's exact state).
     obs_noise: ObsNoise,
     next_push_s: Option<f64>,
+    /// The policy step from which the tracking-distance rule applies again after a push.
+    distance_checked_from_step: u32,
     stats: EpisodeStats,
 }
 
@@ -97,14 +109,21 @@ pub(crate) struct Slot {
     action: Vec<f32>,
     last_action: Vec<f32>,
     previous_qd: Vec<f64>,
-    previous_targets: Vec<f64>,
+    /// The targets of the last policy steps, newest first, as many as the episode's control delay
+    /// reaches back.
+    previous_targets: VecDeque<Vec<f64>>,
     targets: Vec<f64>,
+    /// The reference's joint positions one policy step ahead: the centre of the next targets when
+    /// `ActionTargets::Reference`.
+    next_reference_q: Vec<f64>,
     torque_noise: Vec<f64>,
     torques: Vec<f64>,
     feet: FeetTracker,
     foot_states: Vec<FootState>,
     foot_events: Vec<FootEvent>,
     body_forces: Vec<DVec3>,
+    /// The randomisation curriculum's strength for the episodes this environment starts.
+    randomization_strength: f64,
     pub output: SlotOutput,
     pub timing: SlotTiming,
 }
@@ -144,6 +163,7 @@ impl Slot {
                 randomization: EpisodeRandomization::identity(model),
                 obs_noise: ObsNoise::none(&shared.student.student),
                 next_push_s: None,
+                distance_checked_from_step: 0,
                 stats: EpisodeStats::default(),
             },
             keypoints: KeypointStates::from_state(model, &state),
@@ -154,14 +174,16 @@ impl Slot {
             action: vec![0.0; n],
             last_action: vec![0.0; n],
             previous_qd: vec![0.0; n],
-            previous_targets: model.default_q(),
+            previous_targets: VecDeque::new(),
             targets: model.default_q(),
+            next_reference_q: model.default_q(),
             torque_noise: vec![0.0; n],
             torques: vec![0.0; n],
             feet: FeetTracker::new(model.feet.len()),
             foot_states: Vec::with_capacity(model.feet.len()),
             foot_events: vec![FootEvent::default(); model.feet.len()],
             body_forces: vec![DVec3::ZERO; model.bodies.len()],
+            randomization_strength: shared.initial_randomization_strength,
             output: SlotOutput::new(shared),
             timing: SlotTiming::default(),
         };
@@ -202,7 +224,9 @@ impl Slot {
         mask: Option<CommandMask>,
     ) -> Result<(), EnvError> {
         let model = &shared.model;
-        let randomization = shared.randomizer.sample(&mut self.rng);
+        let randomization = shared
+            .randomizer
+            .sample_scaled(&mut self.rng, self.randomization_strength);
         let params = PhysicsParams {
             friction: randomization.friction_scale,
             mass_scales: randomization.mass_scales.clone(),
@@ -232,10 +256,16 @@ impl Slot {
             mask,
             randomization,
             next_push_s,
+            distance_checked_from_step: 0,
         };
         self.last_action.fill(0.0);
         self.previous_qd.copy_from_slice(&self.state.qd);
-        self.previous_targets.copy_from_slice(&self.state.q);
+        let decimation = shared.config.sim.decimation as u32;
+        let r = &self.episode.randomization;
+        let delay = r.control_delay_unit.physics_steps(r.control_delay_steps, decimation);
+        let reach = delayed_targets_age(delay, 0, decimation) as usize;
+        self.previous_targets.clear();
+        self.previous_targets.extend((0..reach).map(|_| self.state.q.clone()));
         self.feet.reset();
         // The new episode has no contact history yet: the critic must not see the last episode's forces.
         self.body_forces.fill(DVec3::ZERO);
@@ -245,8 +275,15 @@ impl Slot {
     }
 
     /// Advances one policy step with `action`; writes the step's outputs and resets when the episode ends.
-    pub fn step(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
+    pub fn step(
+        &mut self,
+        shared: &Shared,
+        action: &[f32],
+        penalty_scale: f64,
+        randomization_strength: f64,
+    ) -> Result<(), EnvError> {
         let started = Instant::now();
+        self.randomization_strength = randomization_strength;
         self.output.finished = None;
         let result = self.advance(shared, action, penalty_scale);
         let healthy = match result {
@@ -285,21 +322,32 @@ impl Slot {
         for (a, &raw) in self.action.iter_mut().zip(action) {
             *a = raw.clamp(-config.action_clip as f32, config.action_clip as f32);
         }
-        for ((t, j), a) in self.targets.iter_mut().zip(&model.joints).zip(&self.action) {
-            *t = j.default_position + config.action_scale * f64::from(*a);
+        let centres: &[f64] = match config.action {
+            ActionTargets::DefaultPose => &shared.default_q,
+            ActionTargets::Reference => &self.next_reference_q,
+        };
+        for (((t, centre), a), scale) in self
+            .targets
+            .iter_mut()
+            .zip(centres)
+            .zip(&self.action)
+            .zip(&shared.action_scales)
+        {
+            *t = centre + scale * f64::from(*a);
         }
 
-        // Physics: the previous targets hold for the control delay, then the new ones; torque noise is
-        // drawn for every physics step.
-        let delay = self.episode.randomization.control_delay_steps as usize;
+        // Physics: the targets of `delay` physics steps ago act (the episode starts with the initial pose
+        // as every earlier target); torque noise is drawn for every physics step.
+        let decimation = config.sim.decimation as u32;
+        let r = &self.episode.randomization;
+        let delay = r.control_delay_unit.physics_steps(r.control_delay_steps, decimation);
         let noisy = self.episode.randomization.torque_noise_scale > 0.0;
         self.torques.fill(0.0);
         let physics_started = Instant::now();
         for substep in 0..config.sim.decimation {
-            let targets = if substep < delay {
-                &self.previous_targets
-            } else {
-                &self.targets
+            let targets = match delayed_targets_age(delay, substep as u32, decimation) as usize {
+                0 => &self.targets,
+                age => &self.previous_targets[age - 1],
             };
             self.sim.set_joint_targets(targets)?;
             if noisy {
@@ -314,15 +362,23 @@ impl Slot {
             }
         }
         self.timing.physics += physics_started.elapsed();
-        self.previous_targets.copy_from_slice(&self.targets);
+        if let Some(mut oldest) = self.previous_targets.pop_back() {
+            oldest.copy_from_slice(&self.targets);
+            self.previous_targets.push_front(oldest);
+        }
 
         self.episode.steps += 1;
         let control_dt = config.sim.control_dt();
         let episode_time = f64::from(self.episode.steps) * control_dt;
         if let Some(at) = self.episode.next_push_s {
             if episode_time >= at {
-                let dv = self.episode.randomization.sample_push(&mut self.rng);
-                self.sim.apply_root_push(dv)?;
+                let v = self.episode.randomization.sample_push(&mut self.rng);
+                let push = &config.randomization.push;
+                match push.mode {
+                    PushMode::Set => self.sim.set_root_horizontal_velocity(v)?,
+                    PushMode::Add => self.sim.apply_root_push(v)?,
+                }
+                self.episode.distance_checked_from_step = self.episode.steps + push.distance_grace_steps;
                 self.episode.next_push_s = self.episode.randomization.push_interval_s.map(|i| at + i);
             }
         }
@@ -373,6 +429,7 @@ impl Slot {
             tracked,
             episode_time_s: episode_time,
             motion_ended,
+            check_distance: self.episode.steps >= self.episode.distance_checked_from_step,
         })?;
 
         let breakdown = shared.rewards.compute(
@@ -429,6 +486,19 @@ impl Slot {
     /// Writes the observations of the current state (and reference) into the outputs.
     pub fn write_observations(&mut self, shared: &Shared) -> Result<(), EnvError> {
         let set = shared.config.observations;
+        self.sample_next_reference_q(shared);
+        if set.reference_action {
+            let scale = shared.config.action_scale;
+            for ((dst, q), j) in self
+                .output
+                .reference_action
+                .iter_mut()
+                .zip(&self.next_reference_q)
+                .zip(&shared.model.joints)
+            {
+                *dst = ((q - j.default_position) / scale) as f32;
+            }
+        }
         let root = self.state.root;
         let teacher_input = TeacherInput {
             robot_root: &root,
@@ -465,6 +535,13 @@ impl Slot {
         Ok(())
     }
 
+    /// The reference's joint positions at the end of the coming policy step.
+    fn sample_next_reference_q(&mut self, shared: &Shared) {
+        let next_s = f64::from(self.episode.steps + 1) * shared.config.sim.control_dt();
+        shared.library.clips()[self.episode.clip]
+            .joint_positions_into(self.episode.start_time + next_s, &mut self.next_reference_q);
+    }
+
     fn outputs_finite(&self) -> bool {
         let o = &self.output;
         o.reward.is_finite()
@@ -472,6 +549,7 @@ impl Slot {
                 .iter()
                 .chain(&o.critic)
                 .chain(&o.student)
+                .chain(&o.reference_action)
                 .chain(&o.final_critic)
                 .all(|v| v.is_finite())
     }

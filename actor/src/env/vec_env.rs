@@ -5,7 +5,7 @@ use std::sync::Arc;
 use hover_core::command::{CommandLayout, CommandMask, MaskSampler};
 use hover_core::motion::MotionLibrary;
 use hover_core::obs::{StudentLayout, TeacherLayout};
-use hover_core::randomization::EpisodeRandomizer;
+use hover_core::randomization::{EpisodeRandomizer, RandomizationCurriculum};
 use hover_core::reward::{PenaltyCurriculum, RewardFunction, NUM_REWARD_TERMS};
 use hover_core::robot::RobotModel;
 use hover_core::termination::TerminationCheck;
@@ -23,6 +23,8 @@ pub struct StepBuffers {
     pub teacher: Vec<f32>,
     pub critic: Vec<f32>,
     pub student: Vec<f32>,
+    /// `[num_envs, num_actions]`, when asked for: see [`super::ObservationSet::reference_action`].
+    pub reference_action: Vec<f32>,
     /// Critic observations of the states the episodes ended in (zero where none ended).
     pub final_critic: Vec<f32>,
     pub rewards: Vec<f32>,
@@ -34,10 +36,20 @@ pub struct StepBuffers {
     pub finished: Vec<(usize, EpisodeStats)>,
 }
 
+/// Where the penalty and randomisation curricula stand.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurriculaState {
+    pub penalty_scale: f64,
+    pub average_episode_length: f64,
+    pub randomization_strength: f64,
+    pub average_survival: f64,
+}
+
 pub struct VecEnv {
     shared: Shared,
     slots: Vec<Slot>,
     curriculum: PenaltyCurriculum,
+    randomization_curriculum: RandomizationCurriculum,
     buffers: StepBuffers,
     non_finite_resets: u64,
     steps: u64,
@@ -66,6 +78,7 @@ impl VecEnv {
             return Err(EnvError::NoMotions);
         }
         let command = CommandLayout::new(model);
+        let randomization_curriculum = RandomizationCurriculum::new(&config.randomization_curriculum)?;
         let shared = Shared {
             model: model.clone(),
             config: config.clone(),
@@ -77,6 +90,9 @@ impl VecEnv {
             masks: MaskSampler::new(&config.masks, &command)?,
             randomizer: EpisodeRandomizer::new(&config.randomization, model)?,
             full_mask: CommandMask::all(command.num_elements()),
+            default_q: model.default_q(),
+            action_scales: config.action_scales(model),
+            initial_randomization_strength: randomization_curriculum.strength(),
             command,
         };
         let slots = (0..config.num_envs)
@@ -85,6 +101,7 @@ impl VecEnv {
             .collect::<Result<Vec<_>, _>>()?;
         let mut env = VecEnv {
             curriculum: PenaltyCurriculum::new(&config.rewards.penalty_curriculum)?,
+            randomization_curriculum,
             shared,
             slots,
             buffers: StepBuffers::default(),
@@ -140,6 +157,29 @@ impl VecEnv {
 
     pub fn penalty_curriculum(&self) -> &PenaltyCurriculum {
         &self.curriculum
+    }
+
+    pub fn randomization_curriculum(&self) -> &RandomizationCurriculum {
+        &self.randomization_curriculum
+    }
+
+    /// Continues both curricula from a saved state (a resumed run, a reconnecting actor) instead of
+    /// from their start.
+    pub fn restore_curricula(&mut self, state: &CurriculaState) {
+        self.curriculum
+            .restore(state.penalty_scale, state.average_episode_length);
+        self.randomization_curriculum
+            .restore(state.randomization_strength, state.average_survival);
+    }
+
+    /// What [`Self::restore_curricula`] takes back.
+    pub fn curricula_state(&self) -> CurriculaState {
+        CurriculaState {
+            penalty_scale: self.curriculum.scale(),
+            average_episode_length: self.curriculum.average_episode_length(),
+            randomization_strength: self.randomization_curriculum.strength(),
+            average_survival: self.randomization_curriculum.average_survival(),
+        }
     }
 
     /// Time the environments spent stepping since creation, summed over environments: in all, and
@@ -223,6 +263,7 @@ impl VecEnv {
             (&mut self.buffers.teacher, &o.teacher),
             (&mut self.buffers.critic, &o.critic),
             (&mut self.buffers.student, &o.student),
+            (&mut self.buffers.reference_action, &o.reference_action),
         ] {
             let len = row.len();
             buffer[env * len..(env + 1) * len].copy_from_slice(row);
@@ -259,6 +300,7 @@ impl VecEnv {
             });
         }
         let penalty_scale = self.curriculum.scale();
+        let strength = self.randomization_curriculum.strength();
         let shared = &self.shared;
         self.slots
             .par_iter_mut()
@@ -266,7 +308,7 @@ impl VecEnv {
             .zip(actions.par_chunks(na))
             .try_for_each(|((i, slot), action)| {
                 if active.is_none_or(|a| a[i]) {
-                    slot.step(shared, action, penalty_scale)
+                    slot.step(shared, action, penalty_scale, strength)
                 } else {
                     slot.output.finished = None;
                     Ok(())
@@ -277,6 +319,8 @@ impl VecEnv {
         let lengths: Vec<u32> = self.buffers.finished.iter().map(|(_, s)| s.length).collect();
         if !lengths.is_empty() {
             self.curriculum.on_episodes_ended(&lengths);
+            let failed = self.buffers.finished.iter().filter(|(_, s)| !s.survived()).count();
+            self.randomization_curriculum.on_episodes_ended(lengths.len(), failed);
         }
         self.non_finite_resets += self.buffers.finished.iter().filter(|(_, s)| s.non_finite).count() as u64;
         Ok(&self.buffers)
@@ -287,6 +331,7 @@ impl VecEnv {
         b.teacher.clear();
         b.critic.clear();
         b.student.clear();
+        b.reference_action.clear();
         b.final_critic.clear();
         b.rewards.clear();
         b.reward_terms.clear();
@@ -298,6 +343,7 @@ impl VecEnv {
             b.teacher.extend_from_slice(&o.teacher);
             b.critic.extend_from_slice(&o.critic);
             b.student.extend_from_slice(&o.student);
+            b.reference_action.extend_from_slice(&o.reference_action);
             b.final_critic.extend_from_slice(&o.final_critic);
             b.rewards.push(o.reward);
             b.reward_terms.extend_from_slice(&o.reward_terms);

@@ -250,7 +250,11 @@ fn eval_env_config(config: &EvalConfig, seed: u64, plays: usize, input: PolicyIn
         teacher: input == PolicyInput::Teacher,
         critic: false,
         student: input == PolicyInput::Student,
+        reference_action: false,
     };
+    if input == PolicyInput::Student {
+        env = env.for_student_policy();
+    }
     env.masks = MaskConfig {
         sampler: MaskSamplerConfig::Fixed { mode: NamedMode::Full },
         switch: ModeSwitch::Never,
@@ -301,11 +305,17 @@ fn seed_evaluation(
         episodes: played
             .iter()
             .enumerate()
-            .map(|(clip, p)| EpisodeOutcome {
-                clip: motions.clips()[clip].name.clone(),
-                frames: p.record.frames.len(),
-                survived: p.record.survived,
-                end: end_name(p.end).into(),
+            .map(|(clip, p)| {
+                let every_keypoint = selection(model, (0..model.num_keypoints()).collect());
+                let (alone, _) = all_and_surviving(std::slice::from_ref(&p.record), &every_keypoint);
+                EpisodeOutcome {
+                    clip: motions.clips()[clip].name.clone(),
+                    frames: p.record.frames.len(),
+                    survived: p.record.survived,
+                    end: end_name(p.end).into(),
+                    mpjpe_mm: alone.mpjpe_mm,
+                    g_mpjpe_mm: alone.g_mpjpe_mm,
+                }
             })
             .collect(),
     }

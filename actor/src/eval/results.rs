@@ -55,6 +55,12 @@ pub struct EpisodeOutcome {
     pub survived: bool,
     /// `motion_end`, `tilt`, `undesired_contact`, `too_far`, `timeout` or `non_finite`.
     pub end: String,
+    /// This play's root-relative and global keypoint errors over all keypoints (mm), over the frames it
+    /// lasted.
+    #[serde(default)]
+    pub mpjpe_mm: f64,
+    #[serde(default)]
+    pub g_mpjpe_mm: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -28,12 +28,14 @@ pub fn phase_observations(names: &[String]) -> Result<ObservationSet, ActorError
         teacher: false,
         critic: false,
         student: false,
+        reference_action: false,
     };
     for name in names {
         match name.as_str() {
             "teacher" => set.teacher = true,
             "critic" => set.critic = true,
             "student" => set.student = true,
+            "reference_action" => set.reference_action = true,
             other => {
                 return Err(ActorError::Protocol(format!(
                     "phase requires unknown observation {other:?}"

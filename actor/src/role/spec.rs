@@ -2,7 +2,7 @@
 //! environment config: any difference (robot, joints, layouts, rules) refuses the participant.
 
 use hover_core::command::CommandLayout;
-use hover_core::obs::{ObsLayout, StudentLayout, TeacherLayout};
+use hover_core::obs::{reference_action_layout, ObsLayout, StudentLayout, TeacherLayout};
 use hover_core::robot::RobotModel;
 use hover_proto::transfer::sha256_hex;
 use hover_proto::{EnvSpec, Layout, LayoutSlice, PROTOCOL_VERSION};
@@ -23,6 +23,7 @@ pub fn env_spec(model: &RobotModel, config: &EnvConfig) -> Result<EnvSpec, Actor
             layout("teacher", &teacher.teacher),
             layout("critic", &teacher.critic),
             layout("student", &student.student),
+            layout("reference_action", &reference_action_layout(model)),
         ],
         command: Some(layout("command", &command.value_layout())),
         action_size: model.num_joints() as u32,

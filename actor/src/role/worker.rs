@@ -28,7 +28,7 @@ use super::evaluation::EvaluationPhase;
 use super::gaussian::GaussianSampler;
 use super::spec::env_spec;
 use super::ActorError;
-use crate::env::VecEnv;
+use crate::env::{CurriculaState, VecEnv};
 
 /// Largest policy the actor accepts (bytes).
 const MAX_POLICY_BYTES: u64 = 256 * 1024 * 1024;
@@ -62,6 +62,9 @@ struct Counters {
     env_seconds: f64,
     phase_env_steps: u64,
     mean_episode_return: f64,
+    /// Where the curricula stood at the last rollout, and for which epoch and network, so that an actor
+    /// that reconnects within a phase continues them instead of starting them over.
+    curricula: Option<(u64, String, CurriculaState)>,
 }
 
 impl Counters {
@@ -293,12 +296,24 @@ impl PhaseRun<'_> {
         let mut client = transport::learner_client(channel, self.auth.clone(), self.options.limits);
         let mut held = pull_policy(&mut client).await?;
         let mut env_config = self.config.env.clone();
+        if held.network != "oracle" {
+            // As `hover-train`'s distillation: the student acts around the default pose and its episodes
+            // end on the distance of the keypoints it is commanded.
+            env_config = env_config.for_student_policy();
+            env_config.track_masked_keypoints_only = true;
+        }
         env_config.observations = phase_observations(&self.observations)?;
         env_config.seed = env_config.seed.wrapping_add(seed_of(self.id));
         let motions = self.config.motions.load(self.model)?;
         let model = self.model.clone();
         let mut env = tokio::task::block_in_place(|| VecEnv::new(&model, &env_config, motions))?;
         let mut sampler = GaussianSampler::new(env_config.seed ^ 0x5eed);
+        let saved = self.counters.lock().expect("counters lock").curricula.clone();
+        if let Some((epoch, network, state)) = saved {
+            if epoch == self.epoch && network == held.network {
+                env.restore_curricula(&state);
+            }
+        }
         println!(
             "actor {}: epoch {} with {} policy v{}",
             self.id, self.epoch, held.network, held.version
@@ -376,6 +391,7 @@ impl PhaseRun<'_> {
             c.env_seconds += env_seconds;
             c.loop_seconds += started.elapsed().as_secs_f64();
             c.policy_version = held.version;
+            c.curricula = Some((self.epoch, held.network.clone(), env.curricula_state()));
             if !returns.is_empty() {
                 c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
             }
@@ -481,6 +497,7 @@ fn roll_out(
                 let values = match name.as_str() {
                     "teacher" => &b.teacher,
                     "critic" => &b.critic,
+                    "reference_action" => &b.reference_action,
                     _ => &b.student,
                 };
                 (name.clone(), values.clone())

@@ -395,6 +395,19 @@ impl RobotSim {
         any
     }
 
+    /// A push that sets the root's horizontal velocity to `v.x`, `v.y` (m/s, world), keeping its vertical
+    /// velocity and every joint's.
+    pub fn set_root_horizontal_velocity(&mut self, v: DVec3) -> Result<(), SimError> {
+        if !v.is_finite() {
+            return Err(SimError::NotFinite { what: "push", index: 0 });
+        }
+        let mb = self.multibody_mut();
+        let mut velocity = mb.generalized_velocity_mut();
+        velocity[0] = v.x as Real;
+        velocity[1] = v.y as Real;
+        Ok(())
+    }
+
     /// A push: adds `dv` (m/s, world) to the velocity of the whole robot.
     pub fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
         if !dv.is_finite() {

@@ -82,7 +82,7 @@ impl RunPlan {
                     kind: PhaseKind::DistillDagger,
                     target_iterations: s.distill_iterations,
                     minutes: s.distill_minutes,
-                    observations: names(&["teacher", "student"]),
+                    observations: names(&["teacher", "student", "reference_action"]),
                 },
                 PhasePlan {
                     name: "evaluation".into(),

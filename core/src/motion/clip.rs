@@ -216,6 +216,18 @@ impl MotionClip {
         frame
     }
 
+    /// The joint positions alone at time `t` (interpolated as in [`sample`](Self::sample)): what a
+    /// target around the reference needs each policy step, without the keypoints.
+    pub fn joint_positions_into(&self, t: f64, out: &mut Vec<f64>) {
+        let (i0, i1, a) = self.bracket(t);
+        lerp_into(
+            out,
+            &self.frames.joint_positions[i0],
+            &self.frames.joint_positions[i1],
+            a,
+        );
+    }
+
     /// [`sample`](Self::sample) into an existing frame, reusing its allocations (the per-step path).
     pub fn sample_into(&self, t: f64, out: &mut MotionFrame) {
         let (i0, i1, a) = self.bracket(t);

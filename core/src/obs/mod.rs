@@ -16,5 +16,11 @@ pub use noise::ObsNoise;
 pub use student::{projected_gravity, StudentInput, StudentLayout, HISTORY_LENGTH};
 pub use teacher::{PrivilegedInput, TeacherInput, TeacherLayout};
 
+/// The reference's next joint positions in default-pose action units, one element per joint: what the
+/// environment adds to an oracle action taken around the reference to label the student's.
+pub fn reference_action_layout(model: &crate::robot::RobotModel) -> ObsLayout {
+    ObsLayout::from_lengths("reference_action", &[("joints", model.num_joints())])
+}
+
 #[cfg(test)]
 mod tests;

@@ -46,18 +46,40 @@ pub struct RandomizationConfig {
     /// physics step adds `U(−1, 1) · amplitude · effort` to the torque.
     pub torque_noise: Ranged,
     pub push: PushConfig,
-    /// Control delay in physics steps (integers, inclusive).
+    /// Control delay (integers, inclusive), in policy steps as the official code counts it (0–3: at most
+    /// 60 ms at 50 Hz) or in physics steps.
     pub control_delay: DelayConfig,
     pub observation_noise: ObservationNoiseConfig,
 }
 
-/// Random pushes: every `interval_s`, the root's horizontal velocity changes by `U(−max, max)` per axis.
+/// Random pushes: every `interval_s`, the root's horizontal velocity is set to (or changed by)
+/// `U(−max, max)` per axis, and the tracking-distance termination rests for `distance_grace_steps`
+/// policy steps, since a push throws every keypoint off its reference.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushConfig {
     pub enabled: bool,
     pub interval_s: f64,
     pub max_velocity: f64,
+    #[serde(default)]
+    pub mode: PushMode,
+    #[serde(default = "official_push_grace_steps")]
+    pub distance_grace_steps: u32,
+}
+
+fn official_push_grace_steps() -> u32 {
+    60
+}
+
+/// What a push does to the root's horizontal velocity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PushMode {
+    /// Sets it (the official code, Isaac Lab's `push_by_setting_velocity`).
+    #[default]
+    Set,
+    /// Adds to it.
+    Add,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +88,30 @@ pub struct DelayConfig {
     pub enabled: bool,
     pub min_steps: u32,
     pub max_steps: u32,
+    #[serde(default)]
+    pub unit: DelayUnit,
+}
+
+/// What one step of control delay is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DelayUnit {
+    /// A policy step (the official code: its delay buffer holds actions).
+    #[default]
+    PolicySteps,
+    /// A physics step (5 ms): the previous targets hold for that many physics steps of the next policy
+    /// step, a delay of at most one policy step.
+    PhysicsSteps,
+}
+
+impl DelayUnit {
+    /// Physics steps in `steps` of this unit, with `decimation` physics steps per policy step.
+    pub fn physics_steps(self, steps: u32, decimation: u32) -> u32 {
+        match self {
+            DelayUnit::PolicySteps => steps * decimation,
+            DelayUnit::PhysicsSteps => steps,
+        }
+    }
 }
 
 /// Uniform noise amplitudes keyed by observation slice name (see [`crate::obs`]).
@@ -96,16 +142,19 @@ impl Default for RandomizationConfig {
             torso_com: Ranged::on(-0.1, 0.1),
             torso_body: "torso_link".into(),
             pd_gains: Ranged::on(0.75, 1.25),
-            torque_noise: Ranged::on(0.0, 0.1),
+            torque_noise: Ranged::on(0.05, 0.15),
             push: PushConfig {
                 enabled: true,
                 interval_s: 5.0,
                 max_velocity: 1.0,
+                mode: PushMode::Set,
+                distance_grace_steps: official_push_grace_steps(),
             },
             control_delay: DelayConfig {
                 enabled: true,
                 min_steps: 0,
                 max_steps: 3,
+                unit: DelayUnit::PolicySteps,
             },
             observation_noise: ObservationNoiseConfig {
                 enabled: true,

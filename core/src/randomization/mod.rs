@@ -2,8 +2,10 @@
 //! struct that the environment applies and the critic observes.
 
 mod config;
+mod curriculum;
 
-pub use config::{DelayConfig, ObservationNoiseConfig, PushConfig, RandomizationConfig, Ranged};
+pub use config::{DelayConfig, DelayUnit, ObservationNoiseConfig, PushConfig, PushMode, RandomizationConfig, Ranged};
+pub use curriculum::{RandomizationCurriculum, RandomizationCurriculumConfig};
 
 use std::collections::BTreeMap;
 
@@ -27,8 +29,10 @@ pub struct EpisodeRandomization {
     /// Stiffness and damping multipliers per joint.
     pub kp_scales: Vec<f64>,
     pub kd_scales: Vec<f64>,
-    /// Physics steps between a policy action and its first effect.
+    /// Steps (of `control_delay_unit`) between a policy action and its first effect.
     pub control_delay_steps: u32,
+    #[serde(default)]
+    pub control_delay_unit: DelayUnit,
     /// Torque noise amplitude as a fraction of each joint's effort limit.
     pub torque_noise_scale: f64,
     /// Seconds between pushes; `None` when pushes are off.
@@ -50,6 +54,7 @@ impl EpisodeRandomization {
             kp_scales: vec![1.0; model.num_joints()],
             kd_scales: vec![1.0; model.num_joints()],
             control_delay_steps: 0,
+            control_delay_unit: DelayUnit::default(),
             torque_noise_scale: 0.0,
             push_interval_s: None,
             push_max_velocity: 0.0,
@@ -121,8 +126,22 @@ impl EpisodeRandomizer {
 
     /// Draws one episode's parameters.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> EpisodeRandomization {
+        self.sample_scaled(rng, 1.0)
+    }
+
+    /// Draws one episode's parameters at `strength` ∈ [0, 1] of the configured ranges: each value is
+    /// moved from its identity towards the full draw by that fraction (0: the nominal robot, 1:
+    /// [`Self::sample`]). The generator advances by the same draws whatever the strength.
+    pub fn sample_scaled<R: Rng + ?Sized>(&self, rng: &mut R, strength: f64) -> EpisodeRandomization {
         let c = &self.config;
-        let draw = |r: &Ranged, rng: &mut R, identity: f64| if r.enabled { r.range.sample(rng) } else { identity };
+        let s = strength.clamp(0.0, 1.0);
+        let draw = |r: &Ranged, rng: &mut R, identity: f64| {
+            if r.enabled {
+                identity + s * (r.range.sample(rng) - identity)
+            } else {
+                identity
+            }
+        };
         let friction_scale = draw(&c.friction, rng, 1.0);
         let mut mass_scales = vec![1.0; self.num_bodies];
         for &b in &self.mass_bodies {
@@ -136,10 +155,12 @@ impl EpisodeRandomizer {
         let kp_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
         let kd_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
         let control_delay_steps = if c.control_delay.enabled {
-            rng.random_range(c.control_delay.min_steps..=c.control_delay.max_steps)
+            let full = rng.random_range(c.control_delay.min_steps..=c.control_delay.max_steps);
+            (s * f64::from(full)).round() as u32
         } else {
             0
         };
+        let pushes = c.push.enabled && s > 0.0;
         let torque_noise_scale = draw(&c.torque_noise, rng, 0.0);
         EpisodeRandomization {
             friction_scale,
@@ -149,15 +170,31 @@ impl EpisodeRandomizer {
             kp_scales,
             kd_scales,
             control_delay_steps,
+            control_delay_unit: c.control_delay.unit,
             torque_noise_scale,
-            push_interval_s: c.push.enabled.then_some(c.push.interval_s),
-            push_max_velocity: if c.push.enabled { c.push.max_velocity } else { 0.0 },
-            observation_noise: if c.observation_noise.enabled {
-                c.observation_noise.scales.clone()
+            push_interval_s: pushes.then_some(c.push.interval_s),
+            push_max_velocity: if pushes { s * c.push.max_velocity } else { 0.0 },
+            observation_noise: if c.observation_noise.enabled && s > 0.0 {
+                c.observation_noise
+                    .scales
+                    .iter()
+                    .map(|(k, v)| (k.clone(), s * v))
+                    .collect()
             } else {
                 BTreeMap::new()
             },
         }
+    }
+}
+
+/// How many policy steps old the targets are that act at physics `substep` (0-based) of a policy step,
+/// under a control delay of `delay_physics_steps` with `decimation` physics steps per policy step: 0 is
+/// the targets of this step, 1 those of the step before, and so on.
+pub fn delayed_targets_age(delay_physics_steps: u32, substep: u32, decimation: u32) -> u32 {
+    if delay_physics_steps <= substep {
+        0
+    } else {
+        (delay_physics_steps - substep).div_ceil(decimation.max(1))
     }
 }
 

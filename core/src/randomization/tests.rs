@@ -111,3 +111,25 @@ fn bad_randomisation_configs_name_the_field() {
         RandomizationConfig::default()
     );
 }
+
+#[test]
+fn delayed_targets_age_counts_policy_steps_back() {
+    // Decimation 4. No delay: always this step's targets.
+    assert!((0..4).all(|i| delayed_targets_age(0, i, 4) == 0));
+    // 2 physics steps: the previous targets for substeps 0 and 1, then the new ones.
+    assert_eq!(
+        (0..4).map(|i| delayed_targets_age(2, i, 4)).collect::<Vec<_>>(),
+        [1, 1, 0, 0]
+    );
+    // 1 policy step (4 physics steps): the previous step's targets throughout.
+    assert!((0..4).all(|i| delayed_targets_age(4, i, 4) == 1));
+    // 3 policy steps, the official maximum (60 ms at 50 Hz): three steps back throughout.
+    assert!((0..4).all(|i| delayed_targets_age(12, i, 4) == 3));
+    // 5 physics steps: two steps back for substep 0 (5 ms before the previous step began), then one.
+    assert_eq!(
+        (0..4).map(|i| delayed_targets_age(5, i, 4)).collect::<Vec<_>>(),
+        [2, 1, 1, 1]
+    );
+    assert_eq!(DelayUnit::PolicySteps.physics_steps(3, 4), 12);
+    assert_eq!(DelayUnit::PhysicsSteps.physics_steps(3, 4), 3);
+}

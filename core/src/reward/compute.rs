@@ -67,7 +67,8 @@ pub struct RewardFunction {
     torque_limits: Vec<f64>,
     velocity_limits: Vec<f64>,
     position_limits: Vec<(f64, f64)>,
-    lower_joints: Vec<bool>,
+    /// Joints whose action rate counts in the lower-body group.
+    lower_action_rate: Vec<bool>,
     lower_keypoints: Vec<bool>,
     vr_keypoints: Vec<usize>,
     num_feet: usize,
@@ -87,7 +88,18 @@ impl RewardFunction {
                 })
             })
             .collect::<Result<_, _>>()?;
+        let mut lower_action_rate: Vec<bool> = model.joints.iter().map(|j| j.lower_body).collect();
+        for (i, name) in config.lower_action_rate_joints.iter().enumerate() {
+            let joint = model.joint_index(name).ok_or_else(|| {
+                ValidationError::invalid(
+                    format!("reward.lower_action_rate_joints[{i}]"),
+                    format!("no joint '{name}'"),
+                )
+            })?;
+            lower_action_rate[joint] = true;
+        }
         Ok(RewardFunction {
+            lower_action_rate,
             config: config.clone(),
             torque_limits: model.joints.iter().map(|j| j.effort * l.torque_limit_scale).collect(),
             velocity_limits: model
@@ -104,7 +116,6 @@ impl RewardFunction {
                     (centre - half, centre + half)
                 })
                 .collect(),
-            lower_joints: model.joints.iter().map(|j| j.lower_body).collect(),
             lower_keypoints: model.keypoints.iter().map(|k| k.lower_body).collect(),
             vr_keypoints,
             num_feet: model.feet.len(),
@@ -257,7 +268,7 @@ impl RewardFunction {
                 .action
                 .iter()
                 .zip(input.previous_action)
-                .zip(&self.lower_joints)
+                .zip(&self.lower_action_rate)
                 .filter(|(_, &is_lower)| is_lower == lower)
                 .map(|((a, p), _)| ((a - p) as f64).powi(2))
                 .sum()

@@ -19,6 +19,10 @@ pub struct RewardConfig {
     /// Multiply each weighted term by the policy step (legged_gym's convention). The official HOVER
     /// Isaac Lab code sums unscaled terms, so this is off by default.
     pub scale_by_dt: bool,
+    /// Joints of the upper body whose action rate counts in the lower-body group instead. None by
+    /// default: the groups follow the model's halves (the torso is upper body there, as in the command's
+    /// masks); the official code puts `torso_joint` in the lower group.
+    pub lower_action_rate_joints: Vec<String>,
     pub penalty_curriculum: PenaltyCurriculumConfig,
 }
 
@@ -219,6 +223,7 @@ impl Default for RewardConfig {
                 .map(String::from)
                 .to_vec(),
             scale_by_dt: false,
+            lower_action_rate_joints: Vec::new(),
             penalty_curriculum: PenaltyCurriculumConfig::default(),
         }
     }

@@ -31,7 +31,7 @@ impl Default for PenaltyCurriculumConfig {
     fn default() -> Self {
         PenaltyCurriculumConfig {
             enabled: true,
-            initial_scale: 1.0,
+            initial_scale: 0.5,
             min_scale: 0.0,
             max_scale: 1.0,
             level_down_threshold: 50.0,

@@ -9,6 +9,19 @@ use crate::obs::projected_gravity;
 use crate::robot::RobotModel;
 use crate::validation::{check_finite, check_len, check_non_negative, check_positive, ValidationError};
 
+/// What the end of the reference motion is to the learner.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionEnd {
+    /// A terminal state: no value beyond it (the official HOVER code).
+    #[default]
+    Terminal,
+    /// A truncation, bootstrapped with the critic's value like the time limit (OmniH2O). The critic does
+    /// not see how much of the clip is left, so with random starts a terminal clip end gives identical
+    /// states value targets that differ several-fold.
+    Truncation,
+}
+
 /// How far tracked keypoints may drift from the reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -33,6 +46,8 @@ pub struct TerminationConfig {
     pub distance_rule: DistanceRule,
     /// Episode time limit (s); reaching it truncates.
     pub episode_length_s: f64,
+    /// Whether the reference running out terminates or truncates; either way the episode ends.
+    pub motion_end: MotionEnd,
 }
 
 impl Default for TerminationConfig {
@@ -44,6 +59,7 @@ impl Default for TerminationConfig {
             max_keypoint_distance: 0.5,
             distance_rule: DistanceRule::AnyKeypoint,
             episode_length_s: 20.0,
+            motion_end: MotionEnd::Terminal,
         }
     }
 }
@@ -72,6 +88,8 @@ pub struct TerminationInput<'a> {
     pub episode_time_s: f64,
     /// The reference motion has no frame left at this time.
     pub motion_ended: bool,
+    /// The tracking-distance rule applies (it rests for a while after a push).
+    pub check_distance: bool,
 }
 
 /// Which conditions hold at this step.
@@ -83,12 +101,15 @@ pub struct EpisodeEnd {
     pub too_far: bool,
     /// The time limit: a truncation, not a termination.
     pub timeout: bool,
+    /// The motion's end truncates instead of terminating ([`MotionEnd::Truncation`]).
+    #[serde(default)]
+    pub motion_end_truncates: bool,
 }
 
 impl EpisodeEnd {
-    /// A failure or the end of the motion.
+    /// A failure, or the end of the motion where that is terminal.
     pub fn terminated(&self) -> bool {
-        self.tilt || self.undesired_contact || self.motion_ended || self.too_far
+        self.failed() || (self.motion_ended && !self.motion_end_truncates)
     }
 
     /// A failure (the termination penalty applies): terminated for any reason but the motion's end.
@@ -96,13 +117,13 @@ impl EpisodeEnd {
         self.tilt || self.undesired_contact || self.too_far
     }
 
-    /// Ended at the time limit without terminating.
+    /// Ended without terminating: at the time limit, or at a motion end that truncates.
     pub fn truncated(&self) -> bool {
-        self.timeout && !self.terminated()
+        self.done() && !self.terminated()
     }
 
     pub fn done(&self) -> bool {
-        self.terminated() || self.timeout
+        self.failed() || self.motion_ended || self.timeout
     }
 }
 
@@ -178,18 +199,20 @@ impl TerminationCheck {
             .zip(input.reference_keypoints)
             .enumerate()
             .map(|(i, (r, p))| if input.tracked.get(i) { r.distance(*p) } else { 0.0 });
-        let too_far = match c.distance_rule {
-            DistanceRule::AnyKeypoint => distances.fold(0.0f64, f64::max) > c.max_keypoint_distance,
-            DistanceRule::MeanKeypoint => {
-                distances.sum::<f64>() / self.num_keypoints.max(1) as f64 > c.max_keypoint_distance
-            }
-        };
+        let too_far = input.check_distance
+            && match c.distance_rule {
+                DistanceRule::AnyKeypoint => distances.fold(0.0f64, f64::max) > c.max_keypoint_distance,
+                DistanceRule::MeanKeypoint => {
+                    distances.sum::<f64>() / self.num_keypoints.max(1) as f64 > c.max_keypoint_distance
+                }
+            };
         Ok(EpisodeEnd {
             tilt,
             undesired_contact,
             motion_ended: input.motion_ended,
             too_far,
             timeout: input.episode_time_s >= c.episode_length_s,
+            motion_end_truncates: c.motion_end == MotionEnd::Truncation,
         })
     }
 }

@@ -46,6 +46,7 @@ impl Scene {
             tracked: &self.tracked,
             episode_time_s: self.time,
             motion_ended: self.motion_ended,
+            check_distance: true,
         };
         TerminationCheck::new(config, &self.model)
             .unwrap()
@@ -126,6 +127,23 @@ fn motion_end_terminates_without_failing_and_the_time_limit_truncates() {
 }
 
 #[test]
+fn motion_end_as_truncation_ends_the_episode_without_terminating_it() {
+    let mut s = Scene::new();
+    s.motion_ended = true;
+    let truncating = TerminationConfig {
+        motion_end: MotionEnd::Truncation,
+        ..TerminationConfig::default()
+    };
+    let end = s.check_with(&truncating);
+    assert!(end.done() && end.truncated() && !end.terminated() && !end.failed());
+
+    // A failure at the clip's last step still terminates.
+    s.root_rotation = quat_from_rpy(60f64.to_radians(), 0.0, 0.0);
+    let end = s.check_with(&truncating);
+    assert!(end.terminated() && end.failed() && !end.truncated());
+}
+
+#[test]
 fn termination_config_is_validated_and_inputs_checked() {
     let bad = TerminationConfig {
         max_keypoint_distance: -1.0,
@@ -146,6 +164,7 @@ fn termination_config_is_validated_and_inputs_checked() {
         tracked: &s.tracked,
         episode_time_s: 0.0,
         motion_ended: false,
+        check_distance: true,
     };
     let check = TerminationCheck::new(&TerminationConfig::default(), &s.model).unwrap();
     assert!(check
@@ -167,6 +186,7 @@ fn non_finite_inputs_are_errors() {
         tracked: &s.tracked,
         episode_time_s: 0.0,
         motion_ended: false,
+        check_distance: true,
     };
     let check = TerminationCheck::new(&TerminationConfig::default(), &s.model).unwrap();
     assert!(check

@@ -109,8 +109,12 @@ pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result
 }
 
 /// A DAgger batch from validated chunks: the student's observations, labelled with the oracle's mean
-/// action on the teacher observation of the same step.
-pub fn distillation_batch(chunks: &[TrajectoryChunk], oracle: &PpoLearner) -> Result<DistillationBatch, LearnerError> {
+/// action on the teacher observation of the same step, converted into the student's parametrisation.
+pub fn distillation_batch(
+    chunks: &[TrajectoryChunk],
+    oracle: &PpoLearner,
+    labels_of: &crate::distill::LabelConversion,
+) -> Result<DistillationBatch, LearnerError> {
     let mut batch = DistillationBatch::default();
     for chunk in chunks {
         let bad = |reason: String| LearnerError::Batch {
@@ -120,7 +124,16 @@ pub fn distillation_batch(chunks: &[TrajectoryChunk], oracle: &PpoLearner) -> Re
         let rows = (chunk.steps * chunk.envs) as usize;
         let teacher = named(&chunk.observations, "teacher").map_err(bad)?.to_f32_vec();
         let student = named(&chunk.observations, "student").map_err(bad)?.to_f32_vec();
-        batch.oracle_actions.extend(oracle.mean_actions(&teacher, rows)?);
+        let mut labels = oracle.mean_actions(&teacher, rows)?;
+        let reference_action = if labels_of.needs_reference_action() {
+            named(&chunk.observations, "reference_action")
+                .map_err(bad)?
+                .to_f32_vec()
+        } else {
+            Vec::new()
+        };
+        labels_of.apply(&mut labels, &reference_action).map_err(bad)?;
+        batch.oracle_actions.extend(labels);
         batch.observations.extend(student);
         batch.samples += rows;
     }

@@ -1,6 +1,9 @@
 //! The distillation phase's learner: DAgger of the student on the labels of the oracle, which is the
 //! newest oracle checkpoint in the store.
 
+use hover_core::robot::RobotModel;
+
+use crate::distill::LabelConversion;
 use hover_learner::{Checkpoint, DaggerDims, DaggerLearner, PpoLearner};
 use hover_proto::trajectory::TrajectoryRequirements;
 use hover_proto::{PhaseState, TrajectoryChunk};
@@ -12,6 +15,7 @@ use super::{distillation_batch, RoleError};
 pub struct StudentLearner {
     student: DaggerLearner,
     oracle: PpoLearner,
+    labels_of: LabelConversion,
 }
 
 impl PhaseLearner for StudentLearner {
@@ -21,7 +25,7 @@ impl PhaseLearner for StudentLearner {
 
     fn requirements() -> TrajectoryRequirements {
         TrajectoryRequirements {
-            observations: vec!["teacher".into(), "student".into()],
+            observations: vec!["teacher".into(), "student".into(), "reference_action".into()],
             policy_gradient: false,
         }
     }
@@ -47,7 +51,11 @@ impl PhaseLearner for StudentLearner {
                 )?)
             },
         )?;
-        Ok(StudentLearner { student, oracle })
+        Ok(StudentLearner {
+            student,
+            oracle,
+            labels_of: LabelConversion::new(&context.config.env, &RobotModel::h1()),
+        })
     }
 
     fn iteration(&self) -> u64 {
@@ -63,7 +71,7 @@ impl PhaseLearner for StudentLearner {
     }
 
     fn update(&mut self, chunks: &[TrajectoryChunk]) -> Result<Update, RoleError> {
-        let batch = distillation_batch(chunks, &self.oracle)?;
+        let batch = distillation_batch(chunks, &self.oracle, &self.labels_of)?;
         let stats = self.student.update(&batch)?;
         Ok(Update {
             samples: batch.samples,
