@@ -127,3 +127,49 @@ fn a_policy_of_the_wrong_shape_is_refused_naming_the_sizes() {
         "{error}"
     );
 }
+
+/// The trained student shipped in the repository (`assets/policies/quickstart`, from the learning
+/// benchmark) loads with its run's settings and keeps the H1 up through a wave in OmniH2O mode (head and
+/// hands), as its evaluation table says, with every target through the safety filter.
+#[test]
+fn the_shipped_student_tracks_a_wave_in_omnih2o_mode() {
+    use hover_deploy::policy_files::load_policy;
+
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/policies/quickstart/student");
+    let loaded = load_policy(&dir).unwrap();
+    assert!(
+        loaded.run_config.is_some(),
+        "the run's config.toml sits above the policy"
+    );
+    let model = RobotModel::h1();
+    let env = &loaded.env;
+    let clip = builtin::library().by_name("wave_left_0").cloned().unwrap();
+    let config = RuntimeConfig {
+        duration: clip.duration(),
+        period: env.sim.control_dt(),
+        realtime: false,
+        action_scale: env.action_scale,
+        action_clip: env.action_clip,
+        ..RuntimeConfig::default()
+    };
+    let runtime = Runtime::new(&model, loaded.policy, config).unwrap();
+    let layout = runtime.command_layout().clone();
+    let mut source = ClipPlayer::new(clip.clone(), layout.clone());
+    let mut evaluation = ClipPlayer::new(clip, layout);
+    let initial = evaluation.frame_at(0.0).robot_state();
+    let mut robot = SimRobot::new(&model, &env.sim, &initial, StampClock::Simulated).unwrap();
+    let timeline = Timeline::from_toml_str("[[segment]]\nstart = 0.0\nmode = \"omnih2o\"\n", "test timeline").unwrap();
+    let report = runtime
+        .run(
+            &mut robot,
+            &mut source,
+            &timeline,
+            None::<&mut McapRecorder<Cursor<Vec<u8>>>>,
+            Some(&mut evaluation),
+            LoopClock::Simulated,
+        )
+        .unwrap();
+    assert_eq!(report.fell_at_s, None, "{report:?}");
+    let tracked = &report.segments[0];
+    assert!(tracked.mpjpe_mm < 150.0, "{tracked:?}");
+}

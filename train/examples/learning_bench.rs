@@ -20,9 +20,11 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, EvalResults};
+use hover_actor::role::env_spec;
 use hover_core::motion::{builtin, gait_summary, import_file, ImportOptions, MotionClip, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
+use hover_proto::env_spec::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_train::{distill_student, load_motions, train_oracle, RunConfig, POLICY_FILE};
 
 #[derive(Parser)]
@@ -52,6 +54,10 @@ struct Cli {
     /// Play at most this many seconds of each held-out reference clip.
     #[arg(long, default_value_t = 10.0)]
     max_reference_seconds: f64,
+    /// Also write the evaluated policies as a deployable set into this directory: `config.toml`,
+    /// `oracle/` and `student/` with `policy.safetensors` and `env_spec.pb`, and the tables.
+    #[arg(long)]
+    export: Option<PathBuf>,
 }
 
 /// Built-in clips of the standing family: what a standing tracker is asked to generalise to.
@@ -124,6 +130,34 @@ fn main() -> Result<()> {
     std::fs::write(&json, serde_json::to_string_pretty(&values)?)
         .with_context(|| format!("writing {}", json.display()))?;
     println!("wrote {} and {}", md.display(), json.display());
+    if let Some(dir) = &cli.export {
+        export(&run_dir, dir, &config, &model)?;
+        println!("exported the policies to {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Copies the run's acting policies, its config and the benchmark's tables into `dir`, with the
+/// environment spec each phase's checkpoints carry.
+fn export(run_dir: &Path, dir: &Path, config: &RunConfig, model: &RobotModel) -> Result<()> {
+    use prost::Message;
+
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(dir.join(RUN_CONFIG_FILE), config.to_toml()?)?;
+    for name in ["learning_bench.md", "learning_bench.json"] {
+        std::fs::copy(run_dir.join(name), dir.join(name)).with_context(|| format!("copying {name}"))?;
+    }
+    for (phase, env) in [
+        ("oracle", config.env.clone()),
+        ("student", config.env.clone().for_student_policy()),
+    ] {
+        let out = dir.join(phase);
+        std::fs::create_dir_all(&out)?;
+        std::fs::copy(run_dir.join(phase).join(POLICY_FILE), out.join(POLICY_FILE))
+            .with_context(|| format!("copying the {phase} policy"))?;
+        let spec = env_spec(model, &env).map_err(|e| anyhow::anyhow!("{phase} environment spec: {e}"))?;
+        std::fs::write(out.join(ENV_SPEC_FILE), spec.encode_to_vec())?;
+    }
     Ok(())
 }
 

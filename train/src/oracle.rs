@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use hover_actor::env::VecEnv;
+use hover_actor::env::{CurriculaState, VecEnv};
 use hover_core::reward::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
 use hover_core::robot::RobotModel;
 use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
@@ -26,6 +26,8 @@ pub struct OracleIteration {
     pub mean_terms: [f64; NUM_REWARD_TERMS],
     /// Environments reset because of a non-finite value, since the start.
     pub non_finite_resets: u64,
+    /// Where the penalty and randomisation curricula stand after the iteration.
+    pub curricula: CurriculaState,
     /// Environment steps per second over the iteration (collection and update).
     pub fps: f64,
     pub elapsed_s: f64,
@@ -78,7 +80,11 @@ pub fn train_oracle(
         .iter()
         .copied()
         .chain(term_columns.iter().map(String::as_str))
-        .chain(["Env/non_finite_resets"])
+        .chain([
+            "Env/non_finite_resets",
+            "Curriculum/penalty_scale",
+            "Curriculum/randomization_strength",
+        ])
         .collect();
     let mut progress = ProgressLog::create(out, "oracle", &columns)?;
     let task_terms: Vec<usize> = RewardTerm::ALL
@@ -105,6 +111,7 @@ pub fn train_oracle(
             mean_step_reward: rollout.batch.rewards.iter().map(|r| f64::from(*r)).sum::<f64>() / samples,
             mean_terms: rollout.term_sums.map(|t| t / samples),
             non_finite_resets: env.non_finite_resets(),
+            curricula: env.curricula_state(),
             fps: samples / iteration_started.elapsed().as_secs_f64(),
             elapsed_s: started.elapsed().as_secs_f64(),
         };
@@ -126,6 +133,8 @@ pub fn train_oracle(
         ];
         row.extend(record.mean_terms);
         row.push(record.non_finite_resets as f64);
+        row.push(record.curricula.penalty_scale);
+        row.push(record.curricula.randomization_strength);
         progress.row(&row)?;
         report(&record);
         if schedule.checkpoint_interval > 0 && (iteration + 1) % schedule.checkpoint_interval == 0 {
