@@ -35,7 +35,7 @@ fn samples_respect_their_ranges() {
             .all(|s| (0.75..=1.25).contains(s)));
         assert!(e.control_delay_steps <= 3);
         delays_seen[e.control_delay_steps as usize] = true;
-        assert!((0.0..=0.1).contains(&e.torque_noise_scale));
+        assert!((0.05..=0.15).contains(&e.torque_noise_scale));
         assert_eq!(e.push_interval_s, Some(5.0));
         let push = e.sample_push(&mut rng);
         assert!(push.x.abs() <= 1.0 && push.y.abs() <= 1.0 && push.z == 0.0);
