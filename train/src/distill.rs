@@ -167,7 +167,7 @@ impl LabelConversion {
     /// and may be empty, for an oracle around the default pose).
     pub fn apply(&self, actions: &mut [f32], reference_action: &[f32]) -> Result<(), String> {
         let joints = self.ratios.len();
-        if actions.len() % joints != 0 {
+        if !actions.len().is_multiple_of(joints) {
             return Err(format!(
                 "{} oracle actions are not rows of {joints} joints",
                 actions.len()
