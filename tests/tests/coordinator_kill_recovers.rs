@@ -8,7 +8,9 @@ use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, Lo
 
 #[test]
 fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
-    let run = LocalRun::new(&longer_config(8));
+    // The phase's iteration reaches the coordinator with the learner's heartbeats: the oracle phase must
+    // last several of them to be seen mid-way, and 8 tiny iterations can pass between two.
+    let run = LocalRun::new(&longer_config(40));
     let mut coordinator = run.coordinator();
     let _learner = run.learner();
     let _actor = run.actor(0);
