@@ -8,7 +8,8 @@ use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, Lo
 
 #[test]
 fn killed_actor_restarts_and_rejoins_while_the_run_goes_on() {
-    let run = LocalRun::new(&longer_config(10));
+    // Long enough for the phase's iteration to be seen mid-way through the learner's heartbeats.
+    let run = LocalRun::new(&longer_config(40));
     let _coordinator = run.coordinator();
     let _learner = run.learner();
     let mut first = run.actor(0);

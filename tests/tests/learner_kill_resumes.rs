@@ -8,9 +8,12 @@ use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use hover_proto::RunStatus;
 use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
 
+const ORACLE_ITERATIONS: u64 = 40;
+
 #[test]
 fn killed_learner_resumes_from_its_last_checkpoint() {
-    let run = LocalRun::new(&longer_config(8));
+    // Long enough for the phase's iteration to be seen mid-way through the learner's heartbeats.
+    let run = LocalRun::new(&longer_config(ORACLE_ITERATIONS));
     let _coordinator = run.coordinator();
     let mut learner = run.learner();
     let _actor = run.actor(0);
@@ -66,7 +69,7 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
             "the curve continues from the checkpoint: {csv}"
         );
     }
-    assert_eq!(*iterations.last().unwrap(), 8, "{csv}");
+    assert_eq!(*iterations.last().unwrap(), ORACLE_ITERATIONS, "{csv}");
     // The TensorBoard curve goes on in a second event file beside the first (TensorBoard reads the
     // directory as one run); the killed learner's file holds what it had flushed.
     let events = std::fs::read_dir(run.dir.path().join("learner/tb/oracle"))
