@@ -261,8 +261,7 @@ impl Slot {
         self.last_action.fill(0.0);
         self.previous_qd.copy_from_slice(&self.state.qd);
         let decimation = shared.config.sim.decimation as u32;
-        let r = &self.episode.randomization;
-        let delay = r.control_delay_unit.physics_steps(r.control_delay_steps, decimation);
+        let delay = self.episode.randomization.control_delay_physics_steps(decimation);
         let reach = delayed_targets_age(delay, 0, decimation) as usize;
         self.previous_targets.clear();
         self.previous_targets.extend((0..reach).map(|_| self.state.q.clone()));
@@ -339,8 +338,7 @@ impl Slot {
         // Physics: the targets of `delay` physics steps ago act (the episode starts with the initial pose
         // as every earlier target); torque noise is drawn for every physics step.
         let decimation = config.sim.decimation as u32;
-        let r = &self.episode.randomization;
-        let delay = r.control_delay_unit.physics_steps(r.control_delay_steps, decimation);
+        let delay = self.episode.randomization.control_delay_physics_steps(decimation);
         let noisy = self.episode.randomization.torque_noise_scale > 0.0;
         self.torques.fill(0.0);
         let physics_started = Instant::now();
@@ -486,7 +484,9 @@ impl Slot {
     /// Writes the observations of the current state (and reference) into the outputs.
     pub fn write_observations(&mut self, shared: &Shared) -> Result<(), EnvError> {
         let set = shared.config.observations;
-        self.sample_next_reference_q(shared);
+        if set.reference_action || shared.config.action == ActionTargets::Reference {
+            self.sample_next_reference_q(shared);
+        }
         if set.reference_action {
             let scale = shared.config.action_scale;
             for ((dst, q), j) in self

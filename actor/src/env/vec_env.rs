@@ -159,10 +159,6 @@ impl VecEnv {
         &self.curriculum
     }
 
-    pub fn randomization_curriculum(&self) -> &RandomizationCurriculum {
-        &self.randomization_curriculum
-    }
-
     /// Continues both curricula from a saved state (a resumed run, a reconnecting actor) instead of
     /// from their start.
     pub fn restore_curricula(&mut self, state: &CurriculaState) {

@@ -287,7 +287,8 @@ fn seed_evaluation(
     model: &RobotModel,
 ) -> SeedEvaluation {
     let records: Vec<_> = played.iter().map(|p| p.record.clone()).collect();
-    let (all, surviving) = all_and_surviving(&records, &selection(model, (0..model.num_keypoints()).collect()));
+    let every_keypoint = selection(model, (0..model.num_keypoints()).collect());
+    let (all, surviving) = all_and_surviving(&records, &every_keypoint);
     let (tracked_all, tracked_surviving) = if target.tracked.is_empty() {
         (None, None)
     } else {
@@ -306,7 +307,6 @@ fn seed_evaluation(
             .iter()
             .enumerate()
             .map(|(clip, p)| {
-                let every_keypoint = selection(model, (0..model.num_keypoints()).collect());
                 let (alone, _) = all_and_surviving(std::slice::from_ref(&p.record), &every_keypoint);
                 EpisodeOutcome {
                     clip: motions.clips()[clip].name.clone(),

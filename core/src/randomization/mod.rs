@@ -62,6 +62,12 @@ impl EpisodeRandomization {
         }
     }
 
+    /// The control delay in physics steps, with `decimation` physics steps per policy step.
+    pub fn control_delay_physics_steps(&self, decimation: u32) -> u32 {
+        self.control_delay_unit
+            .physics_steps(self.control_delay_steps, decimation)
+    }
+
     /// A push's velocity change: `U(−max, max)` on x and y, none on z.
     pub fn sample_push<R: Rng + ?Sized>(&self, rng: &mut R) -> DVec3 {
         let m = self.push_max_velocity;
