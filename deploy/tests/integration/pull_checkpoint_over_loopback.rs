@@ -3,8 +3,8 @@
 //! environment and a checkpoint without its environment spec are refused with errors that say so, and
 //! leave nothing at the output path.
 
-mod common;
 
+use crate::common;
 use std::path::Path;
 
 use bytes::Bytes;

@@ -3,6 +3,9 @@
 
 use std::process::Command;
 
+/// The child's test, by its full name in this binary.
+const CHILD_TEST: &str = "rpath_runs_without_library_path::libtorch_tensor_arithmetic_runs";
+
 #[test]
 fn libtorch_tensor_arithmetic_runs() {
     let sum = tch::Tensor::from_slice(&[1.0f32, 2.0, 3.0]).sum(tch::Kind::Float);
@@ -17,7 +20,7 @@ fn test_binary_starts_with_an_empty_environment() {
     let output = Command::new(std::env::current_exe().unwrap())
         .env_clear()
         .env("HOVER_RPATH_CHILD", "1")
-        .args(["--exact", "libtorch_tensor_arithmetic_runs", "--test-threads", "1"])
+        .args([CHILD_TEST, "--exact", "--test-threads", "1"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);

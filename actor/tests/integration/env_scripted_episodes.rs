@@ -1,8 +1,7 @@
 //! Evaluation's hooks: an environment started at a given clip, time and mask, and a mask switched
 //! mid-episode, both visible at once in the gathered observations.
 
-mod env_support;
-use env_support::small_env;
+use crate::env_support::small_env;
 use hover_core::command::NamedMode;
 
 fn student_mask_row(env: &hover_actor::env::VecEnv, index: usize) -> Vec<f32> {

@@ -1,7 +1,7 @@
 use hover_coordinator::checkpoints::{CheckpointStore, Retention, StoreError};
 use sha2::{Digest, Sha256};
 
-use crate::request;
+use super::request;
 
 fn hex(data: &[u8]) -> String {
     Sha256::digest(data).iter().map(|byte| format!("{byte:02x}")).collect()

@@ -31,8 +31,6 @@ fn ppo_learns_action_equals_observation() {
         critic_hidden: vec![32, 32],
         ..PpoConfig::default()
     };
-    // Tiny networks: one libtorch thread avoids thread hand-off costs that dominate on small tensors.
-    tch::set_num_threads(1);
     let mut learner = PpoLearner::new(config, dims).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let probe: Vec<f32> = (0..256 * WIDTH).map(|_| rng.random_range(-1.0f32..1.0)).collect();

@@ -2,8 +2,8 @@
 //! segment of the timeline is measured, with its falls counted; without it, nothing is measured after the
 //! first fall.
 
-mod common;
 
+use crate::common;
 use hover_actor::sim::SimConfig;
 use hover_core::motion::builtin;
 use hover_core::obs::StudentLayout;

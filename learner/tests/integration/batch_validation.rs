@@ -1,8 +1,7 @@
 //! Malformed batches are rejected by field name before any parameter changes.
 
-mod common;
 
-use common::{collect_rollout, small_ppo_config, SMALL_DIMS};
+use crate::common::{collect_rollout, small_ppo_config, SMALL_DIMS};
 use hover_learner::{
     DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, LearnerError, PpoLearner,
 };

@@ -2,7 +2,7 @@ use std::fs::{self, OpenOptions};
 
 use hover_coordinator::checkpoints::{CheckpointStore, Retention, StoreError};
 
-use crate::request;
+use super::request;
 
 fn store_with_two() -> (tempfile::TempDir, CheckpointStore, String, String) {
     let dir = tempfile::tempdir().unwrap();

@@ -1,9 +1,8 @@
 //! Save then load restores everything: the next update after loading equals, bit for bit, the update the
 //! original learner makes.
 
-mod common;
 
-use common::{collect_rollout, small_ppo_config, temporary_dir, SMALL_DIMS};
+use crate::common::{collect_rollout, small_ppo_config, temporary_dir, SMALL_DIMS};
 use hover_learner::{
     Checkpoint, DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoConfig, PpoLearner,
 };

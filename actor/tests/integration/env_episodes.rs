@@ -1,7 +1,6 @@
 //! Episodes end, report their statistics, and the environment resets itself.
 
-mod env_support;
-use env_support::small_env;
+use crate::env_support::small_env;
 use hover_core::reward::NUM_REWARD_TERMS;
 
 #[test]

@@ -1,6 +1,6 @@
 use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 
-use crate::request;
+use super::request;
 
 #[test]
 fn retention_keeps_the_last_k_and_every_phase_end() {

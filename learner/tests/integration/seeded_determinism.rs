@@ -1,8 +1,7 @@
 //! Equal seeds give bit-identical updates; different seeds give different ones.
 
-mod common;
 
-use common::{collect_rollout, small_ppo_config, SMALL_DIMS};
+use crate::common::{collect_rollout, small_ppo_config, SMALL_DIMS};
 use hover_learner::{DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoLearner, PpoStats};
 
 fn ppo_run(seed: u64) -> (Vec<PpoStats>, Vec<(String, Vec<f32>)>) {

@@ -1,8 +1,8 @@
 //! Per-element freshness of the command: an element a source stops updating is masked out after the
 //! timeout and reads as zero, never as its stale value; the active mode's mask and freshness combine.
 
-mod common;
 
+use crate::common;
 use std::convert::Infallible;
 
 use hover_core::command::NamedMode;

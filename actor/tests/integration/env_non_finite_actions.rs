@@ -1,7 +1,6 @@
 //! A non-finite action resets its environment, is counted, and never reaches an output.
 
-mod env_support;
-use env_support::small_env;
+use crate::env_support::small_env;
 
 #[test]
 fn nan_action_resets_only_its_environment() {

@@ -1,7 +1,6 @@
 //! Contract: the same seed and actions give bit-identical outputs whatever the thread count.
 
-mod env_support;
-use env_support::{random_actions, small_env};
+use crate::env_support::{random_actions, small_env};
 
 fn run(threads: usize, seed: u64) -> Vec<Vec<u32>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

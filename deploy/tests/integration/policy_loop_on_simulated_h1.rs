@@ -2,8 +2,8 @@
 //! played-back clip under a timeline of mode switches, recorded to MCAP; the report, the recording and
 //! the segments agree with the run.
 
-mod common;
 
+use crate::common;
 use std::io::Cursor;
 
 use hover_actor::sim::SimConfig;

@@ -1,8 +1,8 @@
 //! The exported ONNX graph, loaded by an independent ONNX runtime (tract), computes what
 //! `MlpPolicy::forward` computes (max abs error ≤ 1e-5), and the export's other files describe it.
 
-mod common;
 
+use crate::common;
 use hover_actor::env::EnvConfig;
 use hover_core::obs::StudentLayout;
 use hover_core::policy::{MlpPolicy, PolicyWeights};

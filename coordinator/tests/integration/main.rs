@@ -1,0 +1,8 @@
+//! The coordinator crate's integration tests: one module per behaviour, in one test binary (one link,
+//! one set of monomorphised dependencies).
+
+mod checkpoints;
+mod data_cli;
+mod eval_report_cli;
+mod evaluation_rpcs_check_what_arrives;
+mod set_overrides_cli;

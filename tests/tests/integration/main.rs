@@ -1,0 +1,14 @@
+//! The tests crate's integration tests: one module per behaviour, in one test binary (one link,
+//! one set of monomorphised dependencies).
+
+mod actor_kill_rejoins;
+mod coordinator_kill_recovers;
+mod corrupt_checkpoint_refused_on_pull;
+mod deploy_runs_a_checkpoint_pulled_from_a_local_run;
+mod end_to_end_run;
+mod evaluation_units_split_across_actors;
+mod guards_refuse_bad_requests;
+mod learner_kill_resumes;
+mod roles_in_network_namespaces;
+mod tls_end_to_end_run;
+mod tls_is_required_when_on;
