@@ -1,7 +1,6 @@
 //! Per-element freshness of the command: an element a source stops updating is masked out after the
 //! timeout and reads as zero, never as its stale value; the active mode's mask and freshness combine.
 
-
 use crate::common;
 use std::convert::Infallible;
 

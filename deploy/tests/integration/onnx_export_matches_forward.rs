@@ -1,7 +1,6 @@
 //! The exported ONNX graph, loaded by an independent ONNX runtime (tract), computes what
 //! `MlpPolicy::forward` computes (max abs error ≤ 1e-5), and the export's other files describe it.
 
-
 use crate::common;
 use hover_actor::env::EnvConfig;
 use hover_core::obs::StudentLayout;

@@ -2,7 +2,6 @@
 //! played-back clip under a timeline of mode switches, recorded to MCAP; the report, the recording and
 //! the segments agree with the run.
 
-
 use crate::common;
 use std::io::Cursor;
 

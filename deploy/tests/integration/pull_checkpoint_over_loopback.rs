@@ -3,7 +3,6 @@
 //! environment and a checkpoint without its environment spec are refused with errors that say so, and
 //! leave nothing at the output path.
 
-
 use crate::common;
 use std::path::Path;
 

@@ -2,7 +2,6 @@
 //! command `hover_core::command::write_command` gives for the original frame: the deployed observation's
 //! command is the training one.
 
-
 use crate::common;
 use hover_core::command::{write_command, CommandInput, CommandLayout};
 use hover_core::math::{quat_from_rpy, DVec3};

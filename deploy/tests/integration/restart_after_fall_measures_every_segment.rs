@@ -2,7 +2,6 @@
 //! segment of the timeline is measured, with its falls counted; without it, nothing is measured after the
 //! first fall.
 
-
 use crate::common;
 use hover_actor::sim::SimConfig;
 use hover_core::motion::builtin;

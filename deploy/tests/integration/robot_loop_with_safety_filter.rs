@@ -2,7 +2,6 @@
 //! a backend that stops measuring is damped within one stale threshold, and tracking resumes from where
 //! the robot is once fresh states return; a policy spewing NaN never moves the robot outside its limits.
 
-
 use crate::common::first_order_robot::FirstOrderRobot;
 use hover_core::robot::RobotModel;
 use hover_deploy::robot_interface::{JointCommand, RobotInterface};

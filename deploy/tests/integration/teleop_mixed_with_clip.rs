@@ -2,7 +2,6 @@
 //! provides every other element. An owned hand is masked until the stream sends it and again once the
 //! stream stops, never filled in from the clip; the clip's elements stay fresh throughout.
 
-
 use crate::common;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;

@@ -2,7 +2,6 @@
 //! one whose updates stop is masked out after the timeout while the others stay. The server's clock is a
 //! manual one, so the test does not depend on scheduling.
 
-
 use crate::common;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;

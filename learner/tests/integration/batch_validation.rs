@@ -1,6 +1,5 @@
 //! Malformed batches are rejected by field name before any parameter changes.
 
-
 use crate::common::{collect_rollout, small_ppo_config, SMALL_DIMS};
 use hover_learner::{
     DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, LearnerError, PpoLearner,

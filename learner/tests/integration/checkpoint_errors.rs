@@ -1,6 +1,5 @@
 //! Corrupt, truncated and mismatched checkpoints give typed errors.
 
-
 use crate::common::{small_ppo_config, temporary_dir, SMALL_DIMS};
 use hover_learner::checkpoint::{MANIFEST_FILE, TENSORS_FILE};
 use hover_learner::{Checkpoint, CheckpointError, DaggerLearner, LearnerError, PpoLearner};

@@ -1,7 +1,6 @@
 //! Save then load restores everything: the next update after loading equals, bit for bit, the update the
 //! original learner makes.
 
-
 use crate::common::{collect_rollout, small_ppo_config, temporary_dir, SMALL_DIMS};
 use hover_learner::{
     Checkpoint, DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoConfig, PpoLearner,

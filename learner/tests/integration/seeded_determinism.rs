@@ -1,6 +1,5 @@
 //! Equal seeds give bit-identical updates; different seeds give different ones.
 
-
 use crate::common::{collect_rollout, small_ppo_config, SMALL_DIMS};
 use hover_learner::{DaggerConfig, DaggerDims, DaggerLearner, DeviceChoice, DistillationBatch, PpoLearner, PpoStats};
 

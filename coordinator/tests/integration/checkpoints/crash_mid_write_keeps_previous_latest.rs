@@ -15,7 +15,8 @@ use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use super::request;
 
 const WRITER_ENV: &str = "HOVER_CHECKPOINT_CRASH_WRITER_DIR";
-const TEST_NAME: &str = "checkpoints::crash_mid_write_keeps_previous_latest::killed_writer_never_yields_a_corrupt_latest";
+const TEST_NAME: &str =
+    "checkpoints::crash_mid_write_keeps_previous_latest::killed_writer_never_yields_a_corrupt_latest";
 const STARTED_MARKER: &str = "writer-started";
 const SLICE_BYTES: usize = 256 * 1024;
 /// 64 MiB at one slice per 20 ms: about 5 s of writing, far longer than the parent waits to kill.
