@@ -1,9 +1,12 @@
 //! Helpers for the multi-process tests: the role binaries next to the test executable, free loopback
 //! ports, child processes that are killed when dropped, a self-signed certificate for runs with TLS, and a
-//! client for the coordinator's status.
+//! client for the coordinator's status; and ([`interop`]) the outside tools other tests open the
+//! project's files with.
 //!
 //! The binaries are `target/<profile>/{hover, hover-learner, hover-actor, hover-deploy}`; `cargo test --workspace`
 //! builds them, and a test that cannot find one fails saying how to build it.
+
+pub mod interop;
 
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};

@@ -6,6 +6,7 @@ mod common;
 mod command_buffer_masks_stale_elements;
 mod deploy_does_not_link_libtorch;
 mod fixed_rate_loop_keeps_absolute_deadlines;
+mod interop_mcap_foxglove;
 mod loop_timing_statistics;
 mod mcap_recording_round_trip;
 mod onnx_export_matches_forward;

@@ -1,5 +1,8 @@
-//! The exported ONNX graph, loaded by an independent ONNX runtime (tract), computes what
+//! The exported ONNX graph, accepted by `onnx.checker` and run by ONNX Runtime, computes what
 //! `MlpPolicy::forward` computes (max abs error ≤ 1e-5), and the export's other files describe it.
+
+use std::ffi::OsString;
+use std::path::Path;
 
 use crate::common;
 use hover_actor::env::EnvConfig;
@@ -7,25 +10,48 @@ use hover_core::obs::StudentLayout;
 use hover_core::policy::{MlpPolicy, PolicyWeights};
 use hover_core::robot::RobotModel;
 use hover_deploy::export::{export_policy, ExportError};
+use hover_tests::interop::Python;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tract_onnx::prelude::*;
 
-fn onnx_forward(bytes: &[u8], observations: &[f32], batch: usize, inputs: usize) -> Vec<f32> {
-    let model = tract_onnx::onnx()
-        .model_for_read(&mut &bytes[..])
-        .expect("tract parses the exported model")
-        .with_input_fact(0, f32::fact([batch, inputs]).into())
-        .unwrap()
-        .into_optimized()
-        .unwrap()
-        .into_runnable()
-        .unwrap();
-    let input: Tensor = tract_ndarray::Array2::from_shape_vec((batch, inputs), observations.to_vec())
-        .unwrap()
-        .into();
-    let outputs = model.run(tvec!(input.into())).unwrap();
-    outputs[0].to_array_view::<f32>().unwrap().iter().copied().collect()
+/// What ONNX Runtime computes for the model on `observations` (`batch` rows), after `onnx.checker`
+/// (full check, shape inference included) accepts it; `None` where the tools are not installed.
+fn onnx_runtime_forward(model: &Path, observations: &[f32], batch: usize, inputs: usize) -> Option<Vec<f32>> {
+    const SCRIPT: &str = r#"
+import sys
+import numpy as np
+import onnx
+import onnxruntime as ort
+
+model, observations, batch, inputs, out = sys.argv[1:6]
+onnx.checker.check_model(onnx.load(model), full_check=True)
+x = np.fromfile(observations, dtype="<f4").reshape(int(batch), int(inputs))
+session = ort.InferenceSession(model, providers=["CPUExecutionProvider"])
+(y,) = session.run(None, {session.get_inputs()[0].name: x})
+np.ascontiguousarray(y, dtype="<f4").tofile(out)
+"#;
+    let python = Python::find("the_onnx_export_computes_the_rust_forward_pass")?;
+    let dir = tempfile::tempdir().unwrap();
+    let (obs_path, out_path) = (dir.path().join("observations.f32"), dir.path().join("actions.f32"));
+    let bytes: Vec<u8> = observations.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&obs_path, bytes).unwrap();
+    let (batch, inputs) = (OsString::from(batch.to_string()), OsString::from(inputs.to_string()));
+    python.run(
+        SCRIPT,
+        &[
+            model.as_os_str(),
+            obs_path.as_os_str(),
+            &batch,
+            &inputs,
+            out_path.as_os_str(),
+        ],
+    );
+    let out = std::fs::read(&out_path).unwrap();
+    Some(
+        out.chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect(),
+    )
 }
 
 /// Observations spread wide enough that the normaliser's clip and both ELU branches are exercised.
@@ -46,8 +72,9 @@ fn the_onnx_export_computes_the_rust_forward_pass() {
     let batch = 8;
     let obs = observations(11, batch, inputs);
     let expected = policy.forward(&obs, batch).unwrap();
-    let onnx = std::fs::read(&files.onnx).unwrap();
-    let got = onnx_forward(&onnx, &obs, batch, inputs);
+    let Some(got) = onnx_runtime_forward(&files.onnx, &obs, batch, inputs) else {
+        return;
+    };
     assert_eq!(got.len(), expected.len());
     let max_error = got
         .iter()
