@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the interop tests' tools into a cache outside the clone, once per version of this script and
 # of scripts/interop-requirements.txt: the pinned Python packages (PyPI), and Foxglove's published JSON
-# schemas (the npm package @foxglove/schemas, checked against its SHA-256), one file per schema.
+# schemas (the npm package @foxglove/schemas, checked against its SHA-256), one file per schema in
+# foxglove-schemas/.
 # Prints the environment the tests read (eval "$(scripts/setup-interop.sh)").
 set -euo pipefail
 
@@ -11,7 +12,7 @@ FOXGLOVE_SCHEMAS_URL="https://registry.npmjs.org/@foxglove/schemas/-/schemas-2.1
 FOXGLOVE_SCHEMAS_SHA256="c6d2746e10bbb451a680307b6e5ec3b186de3263df2a41869a7757b3042fcbf0"
 CACHE_ROOT="${HOVER_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/hover}"
 PYTHON="${PYTHON:-python3}"
-VERSION="$(cat "$REQUIREMENTS" "$0" | sha256sum | cut -c1-12)"
+VERSION="$(cat "$REQUIREMENTS" "$HERE/setup-interop.sh" | sha256sum | cut -c1-12)"
 TARGET="$CACHE_ROOT/interop-$VERSION"
 
 if [ ! -f "$TARGET/.complete" ]; then
@@ -46,4 +47,3 @@ fi
 
 echo "export HOVER_INTEROP_PYTHONPATH=\"$TARGET\""
 echo "export HOVER_INTEROP_PYTHON=\"$(command -v "$PYTHON")\""
-echo "export HOVER_FOXGLOVE_SCHEMAS=\"$TARGET/foxglove-schemas\""

@@ -1,6 +1,7 @@
 //! The HOVER domain, shared by every process: no physics engine, no libtorch, no I/O in hot paths.
 
 pub mod command;
+pub mod durable;
 pub mod kinematics;
 pub mod math;
 pub mod metrics;

@@ -12,8 +12,6 @@
 //! The files are then written into a temporary directory beside `out`, synced, and renamed to `out`, so
 //! `out` either holds a complete verified checkpoint or does not exist.
 
-use std::fs::File;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use hover_core::policy::MlpPolicy;
@@ -309,32 +307,8 @@ fn choose<'a>(
 
 /// Writes `files` into a synced temporary directory beside `out` and renames it to `out`.
 fn write_directory_atomically(out: &Path, files: &[(&str, &[u8])]) -> Result<(), PullError> {
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| PullError::Io { path, source }
-    };
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&parent).map_err(io(&parent))?;
-    let name = out
-        .file_name()
-        .map_or("checkpoint".into(), |n| n.to_string_lossy().into_owned());
-    let temporary = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    if temporary.exists() {
-        std::fs::remove_dir_all(&temporary).map_err(io(&temporary))?;
-    }
-    std::fs::create_dir(&temporary).map_err(io(&temporary))?;
-    for (file_name, data) in files {
-        let path = temporary.join(file_name);
-        let mut file = File::create(&path).map_err(io(&path))?;
-        file.write_all(data).map_err(io(&path))?;
-        file.sync_all().map_err(io(&path))?;
-    }
-    File::open(&temporary)
-        .and_then(|d| d.sync_all())
-        .map_err(io(&temporary))?;
-    std::fs::rename(&temporary, out).map_err(io(out))?;
-    File::open(&parent).and_then(|d| d.sync_all()).map_err(io(&parent))
+    hover_core::durable::write_directory(out, files).map_err(|source| PullError::Io {
+        path: out.display().to_string(),
+        source,
+    })
 }

@@ -2,7 +2,7 @@
 //! format, learner kind, tensor list, the safetensors file's sha256, the resolved config and the widths.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::de::DeserializeOwned;
@@ -357,13 +357,7 @@ fn read(path: &Path) -> Result<Vec<u8>, CheckpointError> {
 }
 
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    let mut temporary = PathBuf::from(path);
-    temporary.as_mut_os_string().push(".partial");
-    std::fs::write(&temporary, bytes).map_err(|source| CheckpointError::Io {
-        path: temporary.clone(),
-        source,
-    })?;
-    std::fs::rename(&temporary, path).map_err(|source| CheckpointError::Io {
+    hover_core::durable::replace_file(path, bytes).map_err(|source| CheckpointError::Io {
         path: path.to_owned(),
         source,
     })

@@ -3,7 +3,7 @@
 //! skips, except under CI (`CI` set), where a missing tool fails the test: CI must run every check.
 
 use std::ffi::{OsStr, OsString};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// A `python3` that imports the pinned interop packages.
@@ -32,6 +32,11 @@ impl Python {
         }
         let interpreter = std::env::var_os("HOVER_INTEROP_PYTHON").unwrap_or_else(|| "python3".into());
         Some(Python { interpreter, packages })
+    }
+
+    /// Foxglove's published JSON schemas, one `<Name>.json` per `foxglove.<Name>` schema.
+    pub fn foxglove_schemas(&self) -> PathBuf {
+        Path::new(&self.packages).join("foxglove-schemas")
     }
 
     /// Runs `script` with `args`; returns its standard output, or panics with its output where it fails.

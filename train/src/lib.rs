@@ -51,8 +51,5 @@ pub const POLICY_FILE: &str = "policy.safetensors";
 fn save_phase(dir: &Path, checkpoint: &Checkpoint, policy: &[u8]) -> Result<(), TrainError> {
     checkpoint.write_to_dir(dir)?;
     let path = dir.join(POLICY_FILE);
-    let temporary = dir.join(format!("{POLICY_FILE}.tmp"));
-    std::fs::write(&temporary, policy)
-        .and_then(|()| std::fs::rename(&temporary, &path))
-        .map_err(|source| TrainError::Io { path, source })
+    hover_core::durable::replace_file(&path, policy).map_err(|source| TrainError::Io { path, source })
 }

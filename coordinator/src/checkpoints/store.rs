@@ -7,11 +7,12 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use sha2::{Digest, Sha256};
 
 use super::durable::{replace_file, sync_dir, write_synced};
+use hover_core::durable::TEMPORARY_PREFIX;
+
 use super::names::{check_file_name, check_name, MANIFEST_FILE};
 use super::{Manifest, ManifestFile, StoreError};
 
 const LATEST_FILE: &str = "LATEST";
-const TEMPORARY_PREFIX: &str = ".tmp-";
 const COPY_BUFFER_BYTES: usize = 1 << 20;
 
 /// Which checkpoints survive: the newest `keep_last`, every phase-end checkpoint, and the latest.

@@ -85,11 +85,8 @@ pub fn export_policy(
 }
 
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    let io = |source| ExportError::Io {
+    hover_core::durable::replace_file(path, bytes).map_err(|source| ExportError::Io {
         path: path.display().to_string(),
         source,
-    };
-    let temporary = path.with_extension("partial");
-    std::fs::write(&temporary, bytes).map_err(io)?;
-    std::fs::rename(&temporary, path).map_err(io)
+    })
 }

@@ -17,7 +17,6 @@ import jsonschema
 from mcap.reader import make_reader
 
 recording, published_dir = sys.argv[1:3]
-published = {}
 topics = {}
 with open(recording, "rb") as f:
     reader = make_reader(f, validate_crcs=True)
@@ -69,7 +68,7 @@ fn a_deploy_recording_reads_in_mcap_and_validates_against_foxglove_schemas() {
     let Some(python) = Python::find("a_deploy_recording_reads_in_mcap_and_validates_against_foxglove_schemas") else {
         return;
     };
-    let published = std::env::var_os("HOVER_FOXGLOVE_SCHEMAS").expect("setup-interop.sh sets the schema directory");
+    let published = python.foxglove_schemas();
     let dir = tempfile::tempdir().unwrap();
     let recording = dir.path().join("run.mcap");
     let student = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/policies/quickstart/student");

@@ -8,6 +8,7 @@ use std::path::Path;
 
 use bytes::Bytes;
 use hover_coordinator::checkpoints::{CheckpointRequest, CheckpointStore, Retention};
+use hover_core::durable::TEMPORARY_PREFIX;
 use hover_core::obs::StudentLayout;
 use hover_core::robot::RobotModel;
 use hover_deploy::policy_files::load_policy;
@@ -159,9 +160,11 @@ fn a_deployable_checkpoint_is_pulled_verified_and_loads() {
     assert_eq!(description["iteration"], 20);
     load_policy(&out).expect("the pulled directory is a policy directory");
     assert!(
-        std::fs::read_dir(f.dir.path())
+        std::fs::read_dir(f.dir.path()).unwrap().all(|e| !e
             .unwrap()
-            .all(|e| !e.unwrap().file_name().to_string_lossy().contains("partial")),
+            .file_name()
+            .to_string_lossy()
+            .starts_with(TEMPORARY_PREFIX)),
         "no temporary directory is left behind"
     );
 
