@@ -55,12 +55,36 @@ fn free_port() -> Result<u16> {
     Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
-fn token() -> String {
+/// The kernel's CSPRNG, the run token's only source: a token that cannot be drawn stops the run.
+const RANDOM_SOURCE: &str = "/dev/urandom";
+
+/// A fresh 128-bit run token, hex-encoded, read from `source`.
+fn new_token(source: &Path) -> Result<String> {
     let mut bytes = [0u8; 16];
-    if let Ok(mut urandom) = File::open("/dev/urandom") {
-        let _ = std::io::Read::read_exact(&mut urandom, &mut bytes);
+    File::open(source)
+        .and_then(|mut random| std::io::Read::read_exact(&mut random, &mut bytes))
+        .with_context(|| format!("drawing the run token from {}", source.display()))?;
+    Ok(hover_proto::transfer::hex(&bytes))
+}
+
+/// Writes a secret to a file that is readable by its owner alone from the moment it exists (a file left
+/// by an earlier run is replaced, not reused with its permissions).
+fn write_secret(path: &Path, secret: &str) -> Result<()> {
+    use std::io::Write;
+    use std::os::unix::fs::OpenOptionsExt;
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(e).with_context(|| format!("removing the old {}", path.display()))
+        }
+        _ => {}
     }
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    File::options()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(path)
+        .and_then(|mut file| file.write_all(secret.as_bytes()).and_then(|()| file.sync_all()))
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// One supervised child process.
@@ -68,6 +92,8 @@ struct Role {
     name: String,
     program: PathBuf,
     args: Vec<String>,
+    /// Passed as `HOVER_TOKEN`, never as an argument: a process's arguments are readable by every user.
+    token: String,
     log: PathBuf,
     child: Option<Child>,
     restarts: u32,
@@ -88,6 +114,7 @@ impl Role {
         }
         let child = command
             .args(&self.args)
+            .env("HOVER_TOKEN", &self.token)
             .stdin(Stdio::null())
             .stdout(log.try_clone()?)
             .stderr(log)
@@ -142,11 +169,12 @@ impl Role {
     }
 }
 
-fn role(name: &str, program: &Path, args: Vec<String>, logs: &Path) -> Role {
+fn role(name: &str, program: &Path, args: Vec<String>, token: &str, logs: &Path) -> Role {
     Role {
         name: name.to_string(),
         program: program.to_path_buf(),
         args,
+        token: token.to_string(),
         log: logs.join(format!("{name}.log")),
         child: None,
         restarts: 0,
@@ -164,10 +192,9 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     let logs = args.run_dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     install_signal_handlers();
-    let token = token();
+    let token = new_token(Path::new(RANDOM_SOURCE))?;
     let token_file = args.run_dir.join("token");
-    std::fs::write(&token_file, &token).with_context(|| format!("writing {}", token_file.display()))?;
-    std::fs::set_permissions(&token_file, std::os::unix::fs::PermissionsExt::from_mode(0o600))?;
+    write_secret(&token_file, &token)?;
     let coordinator_port = free_port()?;
     let learner_port = free_port()?;
     let s = |v: &str| v.to_string();
@@ -203,13 +230,12 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
             args.run_dir.display().to_string(),
             s("--listen"),
             format!("127.0.0.1:{coordinator_port}"),
-            s("--token"),
-            token.clone(),
         ]
         .into_iter()
         .chain(serve_tls.iter().cloned())
         .chain(args.overrides.iter().flat_map(|o| [s("--set"), o.clone()]))
         .collect(),
+        &token,
         &logs,
     );
     let learner = role(
@@ -218,8 +244,6 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         vec![
             s("--coordinator"),
             address.clone(),
-            s("--token"),
-            token.clone(),
             s("--listen"),
             format!("127.0.0.1:{learner_port}"),
             s("--out"),
@@ -231,6 +255,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         .chain(serve_tls.iter().cloned())
         .chain(trust_tls.iter().cloned())
         .collect(),
+        &token,
         &logs,
     );
     let mut workers = vec![learner];
@@ -238,8 +263,6 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         let mut actor_args = vec![
             s("--coordinator"),
             address.clone(),
-            s("--token"),
-            token.clone(),
             s("--instance-id"),
             format!("local-actor-{index}"),
         ];
@@ -247,7 +270,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         if let Some(n) = args.num_envs {
             actor_args.extend([s("--num-envs"), n.to_string()]);
         }
-        workers.push(role(&format!("actor-{index}"), &actor_bin, actor_args, &logs));
+        workers.push(role(&format!("actor-{index}"), &actor_bin, actor_args, &token, &logs));
     }
     coordinator.start()?;
     for worker in &mut workers {
@@ -312,4 +335,39 @@ fn supervise(remote: &RemoteArgs, coordinator: &mut Role, workers: &mut [Role]) 
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::os::unix::fs::PermissionsExt;
+
+    use super::*;
+
+    #[test]
+    fn regression_a_token_that_cannot_be_drawn_stops_the_run() {
+        let error = new_token(Path::new("/nonexistent/random")).unwrap_err();
+        assert!(format!("{error:#}").contains("/nonexistent/random"), "{error:#}");
+    }
+
+    #[test]
+    fn tokens_are_128_random_bits_in_hex() {
+        let (a, b) = (
+            new_token(Path::new(RANDOM_SOURCE)).unwrap(),
+            new_token(Path::new(RANDOM_SOURCE)).unwrap(),
+        );
+        assert_eq!(a.len(), 32);
+        assert!(a.bytes().all(|c| c.is_ascii_hexdigit()));
+        assert_ne!(a, b);
+    }
+
+    #[test]
+    fn regression_the_token_file_is_owner_only_even_over_an_old_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("token");
+        std::fs::write(&path, "old").unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).unwrap();
+        write_secret(&path, "new").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "new");
+        assert_eq!(std::fs::metadata(&path).unwrap().permissions().mode() & 0o777, 0o600);
+    }
 }

@@ -11,6 +11,7 @@ mod guards_refuse_bad_requests;
 mod interop_numpy;
 mod interop_tensorboard;
 mod learner_kill_resumes;
+mod local_run_keeps_the_token_off_argv;
 mod roles_in_network_namespaces;
 mod tls_end_to_end_run;
 mod tls_is_required_when_on;

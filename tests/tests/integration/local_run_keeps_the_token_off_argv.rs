@@ -1,0 +1,83 @@
+//! `hover run --local` hands the run token to its children in the environment: while the run is up, no
+//! process's command line (`/proc/*/cmdline`, readable by every user) holds it, and the token file is
+//! readable by its owner alone.
+
+use std::os::unix::fs::PermissionsExt;
+use std::time::{Duration, Instant};
+
+use hover_tests::{binary, Process, TINY_CONFIG};
+
+/// The command lines of every process on the machine, arguments joined by spaces.
+fn command_lines() -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().bytes().all(|b| b.is_ascii_digit()))
+        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+        .map(|raw| String::from_utf8_lossy(&raw).replace('\0', " "))
+        .collect()
+}
+
+/// Whether the coordinator of the run in `run_dir` is up, and a learner and an actor that connect to it.
+fn roles_up(lines: &[String], run_dir: &str) -> bool {
+    let coordinator = lines
+        .iter()
+        .find(|l| l.contains("coordinator serve") && l.contains(run_dir));
+    let Some(address) = coordinator.and_then(|l| l.split(" --listen ").nth(1)?.split(' ').next()) else {
+        return false;
+    };
+    let client = format!("--coordinator http://{address}");
+    ["--instance-id learner", "--instance-id local-actor-0"]
+        .iter()
+        .all(|role| lines.iter().any(|l| l.contains(&client) && l.contains(role)))
+}
+
+#[test]
+fn regression_the_run_token_is_on_no_command_line() {
+    assert!(
+        std::path::Path::new("/proc/self/cmdline").exists(),
+        "this test reads /proc, which Linux provides"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(&config, TINY_CONFIG).unwrap();
+    let run_dir = dir.path().join("run");
+    let args: Vec<String> = ["run", "--local", "--config"]
+        .map(String::from)
+        .into_iter()
+        .chain([
+            config.display().to_string(),
+            "--run-dir".into(),
+            run_dir.display().to_string(),
+        ])
+        .collect();
+    let mut hover = Process::spawn("hover", &binary("hover"), &args, dir.path());
+
+    // Up: the token written and this run's three roles started (other tests' runs may be up too).
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let token = loop {
+        let token = std::fs::read_to_string(run_dir.join("token")).unwrap_or_default();
+        if !token.is_empty() && roles_up(&command_lines(), &run_dir.display().to_string()) {
+            break token;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the run did not start:\n{}",
+            hover.log_text()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let holders: Vec<String> = command_lines().into_iter().filter(|l| l.contains(&token)).collect();
+    let mode = std::fs::metadata(run_dir.join("token")).unwrap().permissions().mode() & 0o777;
+
+    // SAFETY: signalling our own child; `hover` stops its roles in order on SIGTERM.
+    unsafe {
+        libc::kill(hover.child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    hover.wait_exit(Duration::from_secs(30));
+
+    assert!(holders.is_empty(), "the token is on command lines: {holders:?}");
+    assert_eq!(mode, 0o600, "the token file's permissions");
+}
