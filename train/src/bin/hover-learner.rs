@@ -24,7 +24,8 @@ struct Cli {
     /// Where the learner service listens.
     #[arg(long, env = "HOVER_LEARNER_LISTEN", default_value = "0.0.0.0:50052")]
     listen: SocketAddr,
-    /// The address actors are given (default: `http://` and the listen address, `https://` with --tls-cert).
+    /// The address actors are given (default: `http://` and the listen address, `https://` with
+    /// --tls-cert; the machine's host name in place of an all-interfaces address such as `0.0.0.0`).
     #[arg(long, env = "HOVER_LEARNER_ADVERTISE")]
     advertise: Option<String>,
     /// Where curves and the resolved config are written.

@@ -216,10 +216,19 @@ async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Re
 }
 
 /// The address the actors are given: `--advertise`, whose scheme must say whether this learner serves TLS,
-/// or the bound address under the scheme it serves.
+/// or the bound address under the scheme it serves. A learner bound to every interface (`0.0.0.0`, `::`)
+/// gives the machine's host name instead: `0.0.0.0` is no address another machine can connect to.
 fn advertised_address(given: Option<&str>, bound: SocketAddr, tls: bool) -> Result<String, RoleError> {
     let scheme = if tls { "https" } else { "http" };
     match given {
+        None if bound.ip().is_unspecified() => match host_name() {
+            Some(host) => Ok(format!("{scheme}://{host}:{}", bound.port())),
+            None => Err(RoleError::Protocol(format!(
+                "--listen {bound} binds every interface and this machine's host name is unknown: give \
+                 --advertise {scheme}://HOST:{} with the address actors reach it by",
+                bound.port()
+            ))),
+        },
         None => Ok(format!("{scheme}://{bound}")),
         Some(address) if hover_proto::tls::is_https(address) == tls => Ok(address.to_string()),
         Some(address) => Err(RoleError::Protocol(format!(
@@ -229,5 +238,48 @@ fn advertised_address(given: Option<&str>, bound: SocketAddr, tls: bool) -> Resu
     }
 }
 
+/// The kernel's host name for this machine.
+fn host_name() -> Option<String> {
+    let name = std::fs::read_to_string("/proc/sys/kernel/hostname").ok()?;
+    let name = name.trim();
+    (!name.is_empty()).then(|| name.to_string())
+}
+
 /// The run state a participant follows.
 pub type RunWatch = watch::Receiver<RunState>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regression_a_learner_on_every_interface_advertises_its_host_name_not_0_0_0_0() {
+        let host = host_name().expect("Linux names its host");
+        let every: SocketAddr = "0.0.0.0:50052".parse().unwrap();
+        assert_eq!(
+            advertised_address(None, every, false).unwrap(),
+            format!("http://{host}:50052")
+        );
+        let every_v6: SocketAddr = "[::]:50052".parse().unwrap();
+        assert_eq!(
+            advertised_address(None, every_v6, true).unwrap(),
+            format!("https://{host}:50052")
+        );
+        assert_eq!(
+            advertised_address(Some("http://gpu-node:50052"), every, false).unwrap(),
+            "http://gpu-node:50052"
+        );
+        let loopback: SocketAddr = "127.0.0.1:50052".parse().unwrap();
+        assert_eq!(
+            advertised_address(None, loopback, true).unwrap(),
+            "https://127.0.0.1:50052"
+        );
+    }
+
+    #[test]
+    fn an_advertised_scheme_must_match_the_servers_tls() {
+        let bound: SocketAddr = "127.0.0.1:1".parse().unwrap();
+        assert!(advertised_address(Some("http://x:1"), bound, true).is_err());
+        assert!(advertised_address(Some("https://x:1"), bound, false).is_err());
+    }
+}
