@@ -25,14 +25,7 @@ pub fn write_synced(path: &Path, contents: &[u8]) -> io::Result<()> {
 /// Replaces `path` atomically: writes a synced temporary file beside it (`.tmp-<name>-<pid>`), renames
 /// it over `path`, then syncs the directory.
 pub fn replace_file(path: &Path, contents: &[u8]) -> io::Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path names no file"))?;
-    let dir = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
-    let temporary = temporary_path(dir, name);
+    let (dir, temporary) = beside(path)?;
     let published = write_synced(&temporary, contents).and_then(|()| fs::rename(&temporary, path));
     if published.is_err() {
         let _ = fs::remove_file(&temporary);
@@ -45,15 +38,8 @@ pub fn replace_file(path: &Path, contents: &[u8]) -> io::Result<()> {
 /// temporary directory beside `out` (`.tmp-<name>-<pid>`), renames it to `out` (which must not exist, or
 /// be empty), then syncs the parent.
 pub fn write_directory(out: &Path, files: &[(&str, &[u8])]) -> io::Result<()> {
-    let name = out
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path names no directory"))?;
-    let parent = match out.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
+    let (parent, temporary) = beside(out)?;
     fs::create_dir_all(parent)?;
-    let temporary = temporary_path(parent, name);
     if temporary.exists() {
         fs::remove_dir_all(&temporary)?;
     }
@@ -70,11 +56,19 @@ pub fn write_directory(out: &Path, files: &[(&str, &[u8])]) -> io::Result<()> {
     sync_dir(parent)
 }
 
-fn temporary_path(dir: &Path, name: &std::ffi::OsStr) -> PathBuf {
+/// The directory holding `path` and the temporary that stands in for `path` there until it is published.
+fn beside(path: &Path) -> io::Result<(&Path, PathBuf)> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path names no file or directory"))?;
+    let dir = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
     let mut temporary = OsString::from(TEMPORARY_PREFIX);
     temporary.push(name);
     temporary.push(format!("-{}", std::process::id()));
-    dir.join(temporary)
+    Ok((dir, dir.join(temporary)))
 }
 
 #[cfg(test)]

@@ -75,6 +75,26 @@ pub fn iteration(reply: &StatusReply) -> u64 {
         .map_or(0, |p| p.iteration)
 }
 
+/// Runs `hover-train` on `configs/quickstart.toml` with `overrides` (each a `--set`) and then `args`,
+/// writing into `out`; panics with its stderr where it fails.
+pub fn hover_train(out: &Path, overrides: &[&str], args: &[&str]) {
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/quickstart.toml");
+    let output = Command::new(binary("hover-train"))
+        .arg("--config")
+        .arg(config)
+        .args(overrides.iter().flat_map(|o| ["--set", o]))
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("hover-train starts");
+    assert!(
+        output.status.success(),
+        "hover-train failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
 /// `target/<profile>/<name>`, next to this test's executable (`target/<profile>/deps/…`).
 pub fn binary(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test executable's path");

@@ -4,11 +4,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{SystemTime, UNIX_EPOCH};
 
+use hover_core::durable::TEMPORARY_PREFIX;
 use sha2::{Digest, Sha256};
 
 use super::durable::{replace_file, sync_dir, write_synced};
-use hover_core::durable::TEMPORARY_PREFIX;
-
 use super::names::{check_file_name, check_name, MANIFEST_FILE};
 use super::{Manifest, ManifestFile, StoreError};
 

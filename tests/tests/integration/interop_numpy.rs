@@ -7,8 +7,8 @@ use std::path::Path;
 use std::process::Command;
 
 use hover_core::robot::RobotModel;
-use hover_tests::binary;
 use hover_tests::interop::Python;
+use hover_tests::{binary, hover_train};
 use serde::Deserialize;
 
 /// Prints each array's dtype and shape, the values of the few the test compares, and the largest
@@ -154,26 +154,15 @@ fn a_library_written_by_numpy_is_inspected_and_trained_on() {
 
     let out = dir.path().join("run");
     let motions = format!("motions={{source=\"file\", path={:?}}}", library.display().to_string());
-    let output = Command::new(binary("hover-train"))
-        .arg("--config")
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/quickstart.toml"))
-        .args(
-            [
-                motions.as_str(),
-                "env.num_envs=2",
-                "schedule.steps_per_env=4",
-                "schedule.oracle_iterations=2",
-                "ppo.actor_hidden=[32]",
-                "ppo.critic_hidden=[32]",
-            ]
-            .iter()
-            .flat_map(|o| ["--set", o]),
-        )
-        .args(["--phases", "oracle", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let tiny = [
+        motions.as_str(),
+        "env.num_envs=2",
+        "schedule.steps_per_env=4",
+        "schedule.oracle_iterations=2",
+        "ppo.actor_hidden=[32]",
+        "ppo.critic_hidden=[32]",
+    ];
+    hover_train(&out, &tiny, &["--phases", "oracle"]);
     let csv = std::fs::read_to_string(out.join("oracle_progress.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "a header and two iterations:\n{csv}");
     let resolved = std::fs::read_to_string(out.join("config.toml")).unwrap();

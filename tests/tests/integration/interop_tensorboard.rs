@@ -4,9 +4,8 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 
-use hover_tests::binary;
+use hover_tests::hover_train;
 use hover_tests::interop::Python;
 
 /// Prints `{tag: [[step, "<float32 bits as hex>"], ...]}` for the event files of one directory.
@@ -95,28 +94,16 @@ fn tensorboard_reads_every_scalar_of_the_csv() {
         return;
     };
     let out = tempfile::tempdir().unwrap();
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/quickstart.toml");
-    let status = Command::new(binary("hover-train"))
-        .arg("--config")
-        .arg(&config)
-        .args(
-            [
-                "env.num_envs=2",
-                "schedule.steps_per_env=4",
-                "schedule.oracle_iterations=3",
-                "schedule.distill_iterations=2",
-                "ppo.actor_hidden=[32]",
-                "ppo.critic_hidden=[32]",
-                "dagger.hidden=[32]",
-            ]
-            .iter()
-            .flat_map(|o| ["--set", o]),
-        )
-        .arg("--out")
-        .arg(out.path())
-        .output()
-        .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let tiny = [
+        "env.num_envs=2",
+        "schedule.steps_per_env=4",
+        "schedule.oracle_iterations=3",
+        "schedule.distill_iterations=2",
+        "ppo.actor_hidden=[32]",
+        "ppo.critic_hidden=[32]",
+        "dagger.hidden=[32]",
+    ];
+    hover_train(out.path(), &tiny, &[]);
 
     for (phase, iterations) in [("oracle", 3), ("distill", 2)] {
         let csv = read_csv(&out.path().join(format!("{phase}_progress.csv")));
