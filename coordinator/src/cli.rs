@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use hover_core::logging::LogFormat;
 use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
 
 #[derive(Debug, Parser)]
@@ -14,6 +15,10 @@ use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Logs on stderr: `human`, or `json` (one object per line); `RUST_LOG` filters them (default
+    /// `info`). `hover run --local` passes it to every role.
+    #[arg(long, global = true, env = "HOVER_LOG_FORMAT", default_value = "human")]
+    pub log_format: LogFormat,
 }
 
 #[derive(Debug, Subcommand)]

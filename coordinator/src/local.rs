@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
+use hover_core::logging::LogFormat;
 use hover_proto::tls::ClientTlsArgs;
 use hover_proto::StatusRequest;
 
@@ -64,7 +65,7 @@ fn new_token(source: &Path) -> Result<String> {
     File::open(source)
         .and_then(|mut random| std::io::Read::read_exact(&mut random, &mut bytes))
         .with_context(|| format!("drawing the run token from {}", source.display()))?;
-    Ok(hover_proto::transfer::hex(&bytes))
+    Ok(hover_core::hex::encode(&bytes))
 }
 
 /// Writes a secret to a file that is readable by its owner alone from the moment it exists (a file left
@@ -138,11 +139,12 @@ impl Role {
                 self.finished = true;
             } else {
                 self.restarts += 1;
-                println!(
-                    "{} exited ({status}); restarting (restart {}), log: {}",
-                    self.name,
-                    self.restarts,
-                    self.log.display()
+                tracing::warn!(
+                    role = %self.name,
+                    %status,
+                    restart = self.restarts,
+                    log = %self.log.display(),
+                    "role exited; restarting"
                 );
                 self.start()?;
             }
@@ -169,7 +171,9 @@ impl Role {
     }
 }
 
-fn role(name: &str, program: &Path, args: Vec<String>, token: &str, logs: &Path) -> Role {
+/// A child of the run, logging in this run's format to `logs/<name>.log`.
+fn role(name: &str, program: &Path, mut args: Vec<String>, token: &str, logs: &Path, format: LogFormat) -> Role {
+    args.extend(["--log-format".to_string(), format.to_string()]);
     Role {
         name: name.to_string(),
         program: program.to_path_buf(),
@@ -182,7 +186,7 @@ fn role(name: &str, program: &Path, args: Vec<String>, token: &str, logs: &Path)
     }
 }
 
-pub fn run_local(args: &RunArgs) -> Result<()> {
+pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
     // The coordinator would refuse a bad config or override at every restart; say so once, before any
     // child starts.
     hover_coordinator::runtime::serve::resolve_run_config(Some(&args.config), &args.run_dir, &args.overrides)?;
@@ -237,6 +241,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         .collect(),
         &token,
         &logs,
+        log_format,
     );
     let learner = role(
         "learner",
@@ -257,6 +262,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         .collect(),
         &token,
         &logs,
+        log_format,
     );
     let mut workers = vec![learner];
     for index in 0..args.actors {
@@ -270,23 +276,29 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
         if let Some(n) = args.num_envs {
             actor_args.extend([s("--num-envs"), n.to_string()]);
         }
-        workers.push(role(&format!("actor-{index}"), &actor_bin, actor_args, &token, &logs));
+        workers.push(role(
+            &format!("actor-{index}"),
+            &actor_bin,
+            actor_args,
+            &token,
+            &logs,
+            log_format,
+        ));
     }
     coordinator.start()?;
     for worker in &mut workers {
         worker.start()?;
     }
-    println!(
-        "hover: coordinator on {address}, learner on {scheme}://127.0.0.1:{learner_port}, {} actor(s); logs in {}; token in {}",
-        args.actors,
-        logs.display(),
-        token_file.display()
+    tracing::info!(
+        coordinator = %address,
+        learner = %format!("{scheme}://127.0.0.1:{learner_port}"),
+        actors = args.actors,
+        logs = %logs.display(),
+        token_file = %token_file.display(),
+        "run started"
     );
     if let Some(files) = &certificate {
-        println!(
-            "hover: TLS on every connection; clients trust {} (--tls-ca)",
-            files.cert.display()
-        );
+        tracing::info!(ca = %files.cert.display(), "TLS on every connection; clients trust this certificate (--tls-ca)");
     }
     let remote = RemoteArgs {
         coordinator: address.clone(),
@@ -302,7 +314,7 @@ pub fn run_local(args: &RunArgs) -> Result<()> {
     }
     coordinator.stop(Duration::from_secs(5));
     if STOP.load(Ordering::SeqCst) {
-        println!("hover: stopped; the run can continue from {}", args.run_dir.display());
+        tracing::info!(run_dir = %args.run_dir.display(), "stopped; the run can continue from its directory");
     }
     result
 }

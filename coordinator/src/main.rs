@@ -18,12 +18,14 @@ use cli::{CheckpointsCommand, Cli, Command, CoordinatorCommand, DataCommand, Pha
 use hover_proto::PhaseControl;
 
 fn main() -> Result<()> {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    hover_core::logging::init(cli.log_format)?;
+    match cli.command {
         Command::Data(data) => run_data(data),
         Command::Eval(args) => eval_cli::run_eval(&args),
         Command::Report(args) => eval_cli::run_report(&args),
         Command::Coordinator(CoordinatorCommand::Serve(args)) => serve(&args),
-        Command::Run(args) => local::run_local(&args),
+        Command::Run(args) => local::run_local(&args, cli.log_format),
         Command::Status(remote) => remote::status(&remote),
         Command::Watch(remote) => remote::watch(&remote),
         Command::Phase { action } => match action {

@@ -2,7 +2,10 @@
 
 pub mod command;
 pub mod durable;
+pub mod file_names;
+pub mod hex;
 pub mod kinematics;
+pub mod logging;
 pub mod math;
 pub mod metrics;
 pub mod motion;

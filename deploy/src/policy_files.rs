@@ -5,12 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use hover_actor::env::EnvConfig;
+use hover_core::file_names::RUN_CONFIG_FILE;
 use hover_core::policy::{MlpPolicy, PolicyError};
-use hover_proto::env_spec::RUN_CONFIG_FILE;
 use serde::Deserialize;
 
 /// The acting policy's file name inside a phase directory.
-pub const POLICY_FILE: &str = "policy.safetensors";
+pub use hover_core::file_names::POLICY_FILE;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyFileError {

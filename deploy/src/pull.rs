@@ -26,9 +26,9 @@ use prost::Message;
 use serde::Serialize;
 use tonic::transport::Channel;
 
-pub use hover_proto::env_spec::ENV_SPEC_FILE;
+pub use hover_core::file_names::ENV_SPEC_FILE;
 /// The checkpoint file holding the acting policy.
-pub const POLICY_FILE: &str = crate::policy_files::POLICY_FILE;
+pub use hover_core::file_names::POLICY_FILE;
 /// The description `pull` writes beside the files.
 pub const PULLED_FILE: &str = "checkpoint.json";
 

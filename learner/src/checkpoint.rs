@@ -346,7 +346,7 @@ fn tensor_list(tensors: &SafeTensors<'_>) -> Vec<TensorEntry> {
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    hover_core::hex::encode(&Sha256::digest(bytes))
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, CheckpointError> {

@@ -198,14 +198,6 @@ pub fn check_env_spec(expected: &EnvSpec, offered: Option<&EnvSpec>) -> Result<(
     )))
 }
 
-/// The checkpoint file holding the encoded [`EnvSpec`] a policy was trained in, so that a
-/// deployment can check it before running the policy.
-pub const ENV_SPEC_FILE: &str = "env_spec.pb";
-
-/// File name of the resolved run configuration (TOML) in a learner's checkpoints, so that a pulled
-/// checkpoint is deployed with the action scale and physics it was trained with.
-pub const RUN_CONFIG_FILE: &str = "config.toml";
-
 #[cfg(test)]
 mod tests {
     use super::*;

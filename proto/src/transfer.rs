@@ -5,6 +5,7 @@
 //! [`split`] produces such a stream; [`Reassembler`] (or [`reassemble`] for a gRPC stream) checks it.
 
 use bytes::{Bytes, BytesMut};
+use hover_core::hex;
 use sha2::{Digest, Sha256};
 use tokio_stream::{Stream, StreamExt};
 use tonic::Status;
@@ -92,12 +93,7 @@ impl From<TransferError> for Status {
 
 /// Lower-case hex sha256 of `data`.
 pub fn sha256_hex(data: &[u8]) -> String {
-    hex(&Sha256::digest(data))
-}
-
-/// Lower-case hex of a digest.
-pub fn hex(digest: &[u8]) -> String {
-    digest.iter().map(|byte| format!("{byte:02x}")).collect()
+    hex::encode(&Sha256::digest(data))
 }
 
 /// Splits `payload` into header, data chunks of at most `chunk_bytes` (zero-copy slices) and trailer.
@@ -254,7 +250,7 @@ impl<H: DeclaresSize> Reassembler<H> {
                 declared: self.declared,
             });
         }
-        let actual = hex(&std::mem::take(&mut self.hasher).finalize());
+        let actual = hex::encode(&std::mem::take(&mut self.hasher).finalize());
         if !trailer.sha256.eq_ignore_ascii_case(&actual) {
             return Err(TransferError::ShaMismatch {
                 declared: trailer.sha256,

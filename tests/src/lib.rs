@@ -1,12 +1,13 @@
 //! Helpers for the multi-process tests: the role binaries next to the test executable, free loopback
 //! ports, child processes that are killed when dropped, a self-signed certificate for runs with TLS, and a
-//! client for the coordinator's status; and ([`interop`]) the outside tools other tests open the
+//! client for the coordinator's status, the roles' JSON log events; and ([`interop`]) the outside tools other tests open the
 //! project's files with.
 //!
 //! The binaries are `target/<profile>/{hover, hover-learner, hover-actor, hover-deploy}`; `cargo test --workspace`
 //! builds them, and a test that cannot find one fails saying how to build it.
 
 pub mod interop;
+pub mod logs;
 
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -118,7 +119,7 @@ pub fn free_port() -> u16 {
         .expect("a free loopback port")
 }
 
-/// A child process with its output in a log file; killed (SIGKILL) when dropped.
+/// A child process with its output in a log file, its logs as JSON lines; killed (SIGKILL) when dropped.
 pub struct Process {
     pub name: String,
     pub child: Child,
@@ -135,6 +136,7 @@ impl Process {
             .expect("log file");
         let child = Command::new(program)
             .args(args)
+            .env(logs::FORMAT_VARIABLE, "json")
             .stdin(Stdio::null())
             .stdout(file.try_clone().expect("log file"))
             .stderr(file)
@@ -167,6 +169,11 @@ impl Process {
 
     pub fn log_text(&self) -> String {
         std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// The log events written so far.
+    pub fn events(&self) -> Vec<logs::Event> {
+        logs::events(&self.log_text())
     }
 }
 

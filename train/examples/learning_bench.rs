@@ -21,10 +21,10 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, EvalResults};
 use hover_actor::role::env_spec;
+use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_core::motion::{builtin, gait_summary, import_file, ImportOptions, MotionClip, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
-use hover_proto::env_spec::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_train::{distill_student, load_motions, train_oracle, RunConfig, POLICY_FILE};
 
 #[derive(Parser)]
@@ -73,7 +73,7 @@ fn main() -> Result<()> {
     let model = RobotModel::h1();
     let run_dir = cli.evaluate.clone().unwrap_or_else(|| cli.out.clone());
     let config = if let Some(run) = &cli.evaluate {
-        RunConfig::load(Some(&run.join("config.toml")), &[])?
+        RunConfig::load(Some(&run.join(RUN_CONFIG_FILE)), &[])?
     } else {
         let mut overrides = cli.overrides.clone();
         if let Some(m) = cli.oracle_minutes {
@@ -171,7 +171,7 @@ fn max_seconds(cli: &Cli, set: &str) -> f64 {
 
 fn train(config: &RunConfig, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    std::fs::write(out.join("config.toml"), config.to_toml()?)?;
+    std::fs::write(out.join(RUN_CONFIG_FILE), config.to_toml()?)?;
     let oracle = train_oracle(config, out, |it| {
         if it.iteration % 50 == 0 {
             println!(

@@ -45,7 +45,7 @@ pub enum TrainError {
 
 /// The acting policy's file inside a checkpoint directory: the `hover_core::policy` safetensors that
 /// evaluation, actors and deploy run without libtorch.
-pub const POLICY_FILE: &str = "policy.safetensors";
+pub use hover_core::file_names::POLICY_FILE;
 
 /// Writes the learner checkpoint and the acting policy next to it into `dir`.
 fn save_phase(dir: &Path, checkpoint: &Checkpoint, policy: &[u8]) -> Result<(), TrainError> {

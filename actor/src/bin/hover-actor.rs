@@ -1,5 +1,5 @@
 //! `hover-actor`: a rollout worker of a distributed run. Every setting comes from a flag or an
-//! environment variable; logs go to stdout; fatal errors exit non-zero.
+//! environment variable; logs go to stderr; fatal errors exit non-zero.
 
 use clap::Parser;
 use hover_actor::role::{run_actor, ActorOptions};
@@ -27,6 +27,9 @@ struct Cli {
     /// Largest gRPC message in either direction (bytes).
     #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
     max_message_bytes: usize,
+    /// Logs on stderr: `human`, or `json` (one object per line); `RUST_LOG` filters them (default `info`).
+    #[arg(long, env = "HOVER_LOG_FORMAT", default_value = "human")]
+    log_format: hover_core::logging::LogFormat,
     // Used for the coordinator and for the learner address it hands out.
     #[command(flatten)]
     tls: ClientTlsArgs,
@@ -34,6 +37,7 @@ struct Cli {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    hover_core::logging::init(cli.log_format)?;
     let instance_id = cli.instance_id.unwrap_or_else(|| {
         let host = std::env::var("HOSTNAME").unwrap_or_else(|_| "actor".into());
         format!("{host}-{}", std::process::id())

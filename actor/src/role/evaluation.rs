@@ -3,6 +3,7 @@
 //! the unit with [`crate::eval::evaluate_policy_bytes`], submit its results, lease the next; when none is
 //! free, wait, until the phase changes.
 
+use hover_core::file_names::POLICY_FILE;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -23,8 +24,6 @@ use crate::eval::{evaluate_policy_bytes, EvalConfig};
 
 /// Largest checkpoint the actor pulls for evaluation (bytes).
 const MAX_CHECKPOINT_BYTES: u64 = 1024 * 1024 * 1024;
-/// The acting policy inside a phase checkpoint.
-const POLICY_FILE: &str = "policy.safetensors";
 /// Room left in a submission for everything but the results.
 const SUBMISSION_OVERHEAD_BYTES: usize = 4 * 1024;
 
@@ -49,10 +48,7 @@ impl EvaluationPhase<'_> {
         let mut evaluated = 0usize;
         loop {
             if self.moved_on(run) {
-                println!(
-                    "actor {}: evaluation phase over ({evaluated} units evaluated here)",
-                    self.id
-                );
+                tracing::info!(actor = %self.id, units_evaluated = evaluated, "evaluation phase over");
                 return Ok(());
             }
             let claim = match self
@@ -90,9 +86,11 @@ impl EvaluationPhase<'_> {
             let config: EvalConfig = serde_json::from_str(&claim.eval_config_json).map_err(|e| {
                 ActorError::Protocol(format!("evaluation unit {}: eval_config_json: {e}", claim.unit_id))
             })?;
-            println!(
-                "actor {}: evaluating unit {} of checkpoint {}",
-                self.id, claim.unit_id, claim.checkpoint_id
+            tracing::info!(
+                actor = %self.id,
+                unit = %claim.unit_id,
+                checkpoint = %claim.checkpoint_id,
+                "evaluating"
             );
             let (label, model, motions) = (self.id.to_string(), self.model.clone(), self.motions.clone());
             let results =
@@ -122,12 +120,15 @@ impl EvaluationPhase<'_> {
                 .into_inner();
             evaluated += 1;
             if reply.accepted {
-                println!(
-                    "actor {}: unit {} submitted ({}/{} done)",
-                    self.id, claim.unit_id, reply.units_done, reply.units_total
+                tracing::info!(
+                    actor = %self.id,
+                    unit = %claim.unit_id,
+                    done = reply.units_done,
+                    total = reply.units_total,
+                    "evaluation unit submitted"
                 );
             } else {
-                println!("actor {}: unit {} not taken: {}", self.id, claim.unit_id, reply.reason);
+                tracing::warn!(actor = %self.id, unit = %claim.unit_id, reason = %reply.reason, "evaluation unit not taken");
             }
         }
     }

@@ -98,7 +98,7 @@ pub async fn run_actor(options: ActorOptions) -> Result<(), ActorError> {
                 if started.elapsed() > Duration::from_secs(10) {
                     delay = Duration::from_millis(200);
                 }
-                println!("actor {}: {error}; retrying in {delay:?}", options.instance_id);
+                tracing::warn!(actor = %options.instance_id, %error, retry_in = ?delay, "coordinator unreachable");
                 tokio::time::sleep(delay).await;
                 delay = (delay * 2).min(Duration::from_secs(5));
             }
@@ -150,7 +150,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         })?
         .into_inner();
     let id = reply.assigned_id.clone();
-    println!("actor {id}: registered ({} environments)", config.env.num_envs);
+    tracing::info!(actor = %id, environments = config.env.num_envs, "registered");
     let counters = Arc::new(Mutex::new(Counters::default()));
     let (run_tx, run_rx) = watch::channel((reply.run.clone().unwrap_or_default(), reply.learner_address.clone()));
     let heartbeat = tokio::spawn(heartbeats(
@@ -200,7 +200,7 @@ async fn heartbeats(
             }
             Err(status) => {
                 failures += 1;
-                println!("actor {id}: heartbeat failed ({failures}): {}", status.message());
+                tracing::warn!(actor = %id, failures, error = status.message(), "heartbeat failed");
                 if failures >= 3 {
                     return;
                 }
@@ -225,7 +225,7 @@ async fn follow_phases(
         let phase = state.phase.clone().unwrap_or_default();
         let status = state.status();
         if status == RunStatus::Completed || status == RunStatus::Failed {
-            println!("actor {id}: run {}: done", status.as_str_name());
+            tracing::info!(actor = %id, status = status.as_str_name(), "run ended");
             return Ok(());
         }
         if status == RunStatus::Running && phase.kind() == PhaseKind::Evaluation {
@@ -261,7 +261,7 @@ async fn follow_phases(
             Ok(()) => {}
             // The learner may be restarting: keep following the coordinator, try again shortly.
             Err(error @ (ActorError::Transport(_) | ActorError::Rpc { .. } | ActorError::Transfer(_))) => {
-                println!("actor {id}: learner at {learner}: {error}; retrying");
+                tracing::warn!(actor = %id, %learner, %error, "learner unreachable; retrying");
                 tokio::time::sleep(Duration::from_millis(500)).await;
             }
             Err(error) => return Err(error),
@@ -314,9 +314,12 @@ impl PhaseRun<'_> {
                 env.restore_curricula(&state);
             }
         }
-        println!(
-            "actor {}: epoch {} with {} policy v{}",
-            self.id, self.epoch, held.network, held.version
+        tracing::info!(
+            actor = %self.id,
+            epoch = self.epoch,
+            network = %held.network,
+            version = held.version,
+            "acting"
         );
         {
             let mut c = self.counters.lock().expect("counters lock");
@@ -430,7 +433,7 @@ impl PhaseRun<'_> {
         if !ack.accepted {
             self.counters.lock().expect("counters lock").chunks_dropped += 1;
             if !ack.stale {
-                println!("actor {}: chunk {} refused: {}", self.id, ack.sequence, ack.reason);
+                tracing::warn!(actor = %self.id, chunk = ack.sequence, reason = %ack.reason, "chunk refused");
             }
         }
         Ok(())

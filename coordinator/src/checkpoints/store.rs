@@ -431,7 +431,7 @@ fn sequence_of(id: &str) -> Option<u64> {
 }
 
 fn hex(digest: &[u8]) -> String {
-    digest.iter().map(|byte| format!("{byte:02x}")).collect()
+    hover_core::hex::encode(digest)
 }
 
 fn unix_ms_now() -> i64 {

@@ -1,5 +1,6 @@
 //! The files of an evaluation: which policy to load, and the JSON and Markdown it writes.
 
+use hover_core::file_names::POLICY_FILE;
 use std::path::{Path, PathBuf};
 
 use hover_actor::eval::EvalResults;
@@ -9,7 +10,6 @@ use super::{eval_markdown, EvalFileError};
 
 pub const EVAL_JSON: &str = "eval.json";
 pub const EVAL_MARKDOWN: &str = "eval.md";
-const POLICY_FILE: &str = "policy.safetensors";
 
 /// What a policy is in the comparison of the paper's tables and figures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]

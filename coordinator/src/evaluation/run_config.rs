@@ -70,6 +70,6 @@ pub fn find_run_config(policy: &Path) -> Option<PathBuf> {
         .ancestors()
         .skip(1)
         .take(3)
-        .map(|dir| dir.join("config.toml"))
+        .map(|dir| dir.join(hover_core::file_names::RUN_CONFIG_FILE))
         .find(|p| p.is_file())
 }

@@ -5,6 +5,7 @@
 use bytes::Bytes;
 use hover_actor::eval::policy_input;
 use hover_actor::role::RolloutConfig;
+use hover_core::file_names::POLICY_FILE;
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
 use hover_proto::CheckpointMeta;
@@ -15,8 +16,6 @@ use super::RuntimeError;
 
 /// File name of the merged results inside the evaluation checkpoint and the run directory.
 pub const EVALUATION_FILE: &str = "evaluation.json";
-/// The acting policy inside a phase checkpoint.
-const POLICY_FILE: &str = "policy.safetensors";
 
 fn error(message: String) -> RuntimeError {
     RuntimeError::Evaluation(message)
@@ -50,12 +49,11 @@ pub fn prepare(run: &Run, epoch: u64) -> Result<EvalPool, RuntimeError> {
         .eval_config(&rollout.env)
         .map_err(|e| error(format!("[evaluation] of the run config: {e}")))?;
     let pool = EvalPool::new(epoch, &chosen.id, &run.plan.name, input, &whole).map_err(|e| error(e.to_string()))?;
-    println!(
-        "coordinator: evaluating checkpoint {} ({:?} policy) in {} units: {}",
-        chosen.id,
-        input,
-        pool.unit_ids().len(),
-        pool.unit_ids().join(", ")
+    tracing::info!(
+        checkpoint = %chosen.id,
+        policy = ?input,
+        units = %pool.unit_ids().join(","),
+        "evaluating"
     );
     Ok(pool)
 }
@@ -67,11 +65,11 @@ pub fn finish(run: &Run, pool: &EvalPool) -> Result<(), RuntimeError> {
     crate::checkpoints::durable::replace_file(&run.run_dir, EVALUATION_FILE, &json)?;
     for mode in &evaluation.file.results.modes {
         let m = &mode.summary.mean.all;
-        println!(
-            "coordinator: evaluation {:<11} survival {:5.1}%  E_mpjpe {:6.1} mm",
-            mode.mode,
-            m.survival * 100.0,
-            m.mpjpe_mm
+        tracing::info!(
+            mode = %mode.mode,
+            survival = m.survival,
+            mpjpe_mm = m.mpjpe_mm,
+            "evaluation result"
         );
     }
     let meta = CheckpointMeta {

@@ -1,6 +1,7 @@
 //! `hover coordinator serve`: opens (or recovers) the run in its run directory and serves the
 //! coordinator service until the process is stopped.
 
+use hover_core::file_names::RUN_CONFIG_FILE;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -18,8 +19,6 @@ use super::service::{CoordinatorService, Run};
 use super::{PersistedRun, RunPlan, RuntimeError};
 use crate::checkpoints::{CheckpointStore, Retention};
 
-/// The run config as the run directory keeps it.
-pub const RUN_CONFIG_FILE: &str = "config.toml";
 /// The checkpoint store inside the run directory.
 pub const CHECKPOINTS_DIR: &str = "checkpoints";
 
@@ -166,9 +165,13 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
     )?;
     let state = match PersistedRun::load(&options.run_dir)? {
         Some(state) => {
-            println!(
-                "coordinator: recovered run {} (epoch {}, phase {}, {}); latest checkpoint {:?}",
-                state.run_id, state.epoch, state.phase_index, state.status, recovery.latest
+            tracing::info!(
+                run = %state.run_id,
+                epoch = state.epoch,
+                phase = state.phase_index,
+                status = %state.status,
+                latest_checkpoint = ?recovery.latest,
+                "recovered run"
             );
             state
         }
@@ -176,7 +179,7 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
             let started = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
             let state = PersistedRun::new(&format!("{}-{started}", plan.name));
             state.save(&options.run_dir)?;
-            println!("coordinator: new run {}", state.run_id);
+            tracing::info!(run = %state.run_id, "new run");
             state
         }
     };
@@ -202,7 +205,7 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
         .add_service(service)
         .serve_with_incoming(TcpListenerStream::new(listener));
     let scheme = if options.tls.is_some() { "https" } else { "http" };
-    println!("coordinator: listening on {bound} ({scheme})");
+    tracing::info!(address = %bound, scheme, "listening");
     let ticker = tokio::spawn(pipeline(run));
     let result = server.await.map_err(|e| RuntimeError::Serve(e.to_string()));
     ticker.abort();
@@ -228,7 +231,7 @@ async fn pipeline(run: Arc<Run>) {
                 });
             }
             Ok(false) => {}
-            Err(error) => println!("coordinator: {error}"),
+            Err(error) => tracing::error!(%error, "pipeline"),
         }
     }
 }

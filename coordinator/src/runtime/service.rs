@@ -129,11 +129,13 @@ impl Run {
         if inner.state.phase_index >= self.plan.phases.len() {
             inner.state.phase_index = self.plan.phases.len() - 1;
             inner.state.set_status(RunStatus::Completed);
-            println!("coordinator: run {} completed", inner.state.run_id);
+            tracing::info!(run = %inner.state.run_id, "run completed");
         } else {
-            println!(
-                "coordinator: phase {} done; phase {} starts (epoch {})",
-                finished, self.plan.phases[inner.state.phase_index].name, inner.state.epoch
+            tracing::info!(
+                finished = %finished,
+                phase = %self.plan.phases[inner.state.phase_index].name,
+                epoch = inner.state.epoch,
+                "phase starts"
             );
         }
         self.changed(&mut inner)
@@ -142,7 +144,7 @@ impl Run {
     /// Marks the run failed with `message`.
     pub fn fail(&self, message: String) -> Result<(), RuntimeError> {
         let mut inner = self.lock();
-        println!("coordinator: run failed: {message}");
+        tracing::error!(reason = %message, "run failed");
         inner.state.set_status(RunStatus::Failed);
         inner.state.message = message;
         self.changed(&mut inner)
@@ -166,7 +168,7 @@ impl Run {
             inner.state.phase_running_s += elapsed;
             if phase.minutes > 0.0 && inner.state.phase_running_s >= phase.minutes * 60.0 && !inner.state.end_requested
             {
-                println!("coordinator: phase {} reached its time limit", phase.name);
+                tracing::info!(phase = %phase.name, minutes = phase.minutes, "phase reached its time limit");
                 inner.state.end_requested = true;
                 changed = true;
             }
@@ -196,7 +198,7 @@ impl Run {
         let Inner { pool, registry, .. } = inner;
         if let Some(pool) = pool.as_mut() {
             for (unit, actor) in pool.release_dead(|actor| registry.is_alive(actor, timeout)) {
-                println!("coordinator: {actor} went silent; evaluation unit {unit} is free again");
+                tracing::warn!(%actor, %unit, "actor went silent; its evaluation unit is free again");
             }
         }
     }
@@ -251,7 +253,7 @@ impl Run {
         let checkpoint_id = pool.checkpoint_id.clone();
         match pool.claim(id) {
             Some(lease) => {
-                println!("coordinator: evaluation unit {} leased to {id}", lease.unit);
+                tracing::info!(unit = %lease.unit, actor = %id, "evaluation unit leased");
                 Ok(ClaimEvaluationReply {
                     unit_id: lease.unit,
                     epoch,
@@ -297,9 +299,13 @@ impl Run {
             units_total: total as u32,
         };
         match outcome {
-            Submitted::Accepted => println!(
-                "coordinator: evaluation unit {} done by {} ({done}/{total}, epoch {epoch})",
-                request.unit_id, request.assigned_id
+            Submitted::Accepted => tracing::info!(
+                unit = %request.unit_id,
+                actor = %request.assigned_id,
+                done,
+                total,
+                epoch,
+                "evaluation unit done"
             ),
             Submitted::Duplicate { first_by } => {
                 reply.accepted = false;
@@ -330,7 +336,7 @@ impl Run {
             (PhaseControl::Resume, _) => inner.state.set_status(RunStatus::Running),
             (PhaseControl::Unspecified, _) => return Err(Status::invalid_argument("action: unspecified")),
         }
-        println!("coordinator: operator asked {}", action.as_str_name());
+        tracing::info!(action = action.as_str_name(), "operator request");
         self.changed(&mut inner).map_err(|e| Status::internal(e.to_string()))?;
         Ok(inner.state.to_wire(&self.plan.phases))
     }
@@ -353,12 +359,12 @@ impl Run {
         };
         let borrowed: Vec<(&str, &[u8])> = files.iter().map(|(n, d)| (n.as_str(), d.as_ref())).collect();
         let manifest = self.store.write(&request, &borrowed)?;
-        println!(
-            "coordinator: stored checkpoint {} ({} iteration {}{})",
-            manifest.id,
-            manifest.phase,
-            manifest.iteration,
-            if manifest.phase_end { ", phase end" } else { "" }
+        tracing::info!(
+            checkpoint = %manifest.id,
+            phase = %manifest.phase,
+            iteration = manifest.iteration,
+            phase_end = manifest.phase_end,
+            "stored checkpoint"
         );
         Ok(CheckpointMeta::from(&manifest))
     }
@@ -412,7 +418,7 @@ impl Coordinator for CoordinatorService {
                 inner.registry.learner_address(run.alive_timeout()).unwrap_or_default(),
             )
         };
-        println!("coordinator: {} registered as {id}", request.instance_id);
+        tracing::info!(instance = %request.instance_id, id = %id, "registered");
         Ok(Response::new(RegisterReply {
             assigned_id: id,
             run_config_toml: run.plan.config_toml.clone(),

@@ -9,7 +9,14 @@ use std::process::{Command, Output, Stdio};
 const TOKEN: &str = "0123456789abcdef0123456789abcdef";
 
 fn hover() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hover"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_hover"));
+    command.env("HOVER_LOG_FORMAT", "json");
+    command
+}
+
+/// Whether a JSON log line is the event with this message.
+fn is_event(line: &str, message: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(line).is_ok_and(|event| event["message"] == message)
 }
 
 fn serve(run_dir: &Path, overrides: &[&str]) -> Command {
@@ -38,14 +45,15 @@ fn stderr(output: &Output) -> String {
 /// Starts the coordinator, waits until it listens, and stops it.
 fn serve_until_listening(mut command: Command) {
     let mut child = command.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let stdout = BufReader::new(child.stdout.take().unwrap());
-    let listening = stdout
-        .lines()
-        .map_while(Result::ok)
-        .any(|line| line.starts_with("coordinator: listening on"));
+    let logs = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = Vec::new();
+    let listening = logs.lines().map_while(Result::ok).any(|line| {
+        seen.push(line.clone());
+        is_event(&line, "listening")
+    });
     child.kill().unwrap();
-    let output = child.wait_with_output().unwrap();
-    assert!(listening, "the coordinator did not start: {}", stderr(&output));
+    child.wait().unwrap();
+    assert!(listening, "the coordinator did not start: {}", seen.join("\n"));
 }
 
 #[test]

@@ -38,7 +38,7 @@ pub struct ExportedFiles {
 }
 
 pub const ONNX_FILE: &str = "model.onnx";
-pub const SAFETENSORS_FILE: &str = "policy.safetensors";
+pub use hover_core::file_names::POLICY_FILE as SAFETENSORS_FILE;
 pub const LAYOUT_FILE: &str = "layout.json";
 
 /// Writes the three files of `weights` into `out` (created if missing). Each file is written to a

@@ -6,7 +6,13 @@ use hover_core::policy::normalizer::normalizer_denominator;
 use hover_core::policy::PolicyWeights;
 use prost::Message;
 
-use super::onnx_proto::*;
+use super::onnx_proto::attribute_proto::AttributeType;
+use super::onnx_proto::tensor_proto::DataType;
+use super::onnx_proto::tensor_shape_proto::{dimension, Dimension};
+use super::onnx_proto::{
+    type_proto, AttributeProto, GraphProto, ModelProto, NodeProto, OperatorSetIdProto, TensorProto, TensorShapeProto,
+    TypeProto, ValueInfoProto,
+};
 
 /// The graph's input name.
 pub const INPUT: &str = "observations";
@@ -20,9 +26,10 @@ pub const IR_VERSION: i64 = 8;
 fn tensor(name: &str, dims: &[usize], values: &[f32]) -> TensorProto {
     TensorProto {
         dims: dims.iter().map(|&d| d as i64).collect(),
-        data_type: DATA_TYPE_FLOAT,
-        name: name.to_string(),
-        raw_data: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        data_type: Some(DataType::Float as i32),
+        name: Some(name.to_string()),
+        raw_data: Some(values.iter().flat_map(|v| v.to_le_bytes()).collect()),
+        ..Default::default()
     }
 }
 
@@ -30,31 +37,32 @@ fn node(op_type: &str, name: &str, inputs: &[&str], output: &str, attribute: Vec
     NodeProto {
         input: inputs.iter().map(|s| s.to_string()).collect(),
         output: vec![output.to_string()],
-        name: name.to_string(),
-        op_type: op_type.to_string(),
+        name: Some(name.to_string()),
+        op_type: Some(op_type.to_string()),
         attribute,
+        ..Default::default()
     }
 }
 
 fn value_info(name: &str, width: usize) -> ValueInfoProto {
+    let dimension = |value| Dimension {
+        value: Some(value),
+        ..Default::default()
+    };
     let dims = vec![
-        Dimension {
-            dim_value: None,
-            dim_param: Some("batch".into()),
-        },
-        Dimension {
-            dim_value: Some(width as i64),
-            dim_param: None,
-        },
+        dimension(dimension::Value::DimParam("batch".into())),
+        dimension(dimension::Value::DimValue(width as i64)),
     ];
     ValueInfoProto {
-        name: name.to_string(),
+        name: Some(name.to_string()),
         r#type: Some(TypeProto {
-            tensor_type: Some(TensorTypeProto {
-                elem_type: DATA_TYPE_FLOAT,
+            value: Some(type_proto::Value::TensorType(type_proto::Tensor {
+                elem_type: Some(DataType::Float as i32),
                 shape: Some(TensorShapeProto { dim: dims }),
-            }),
+            })),
+            ..Default::default()
         }),
+        ..Default::default()
     }
 }
 
@@ -101,9 +109,9 @@ pub fn onnx_model(weights: &PolicyWeights, doc: &str) -> ModelProto {
             format!("layers.{i}.linear")
         };
         let trans_b = AttributeProto {
-            name: "transB".into(),
-            i: 1,
-            r#type: ATTRIBUTE_INT,
+            name: Some("transB".into()),
+            i: Some(1),
+            r#type: Some(AttributeType::Int as i32),
             ..Default::default()
         };
         nodes.push(node(
@@ -117,9 +125,9 @@ pub fn onnx_model(weights: &PolicyWeights, doc: &str) -> ModelProto {
         if i != last {
             let activated = format!("layers.{i}.elu");
             let alpha = AttributeProto {
-                name: "alpha".into(),
-                f: 1.0,
-                r#type: ATTRIBUTE_FLOAT,
+                name: Some("alpha".into()),
+                f: Some(1.0),
+                r#type: Some(AttributeType::Float as i32),
                 ..Default::default()
             };
             nodes.push(node(
@@ -133,21 +141,24 @@ pub fn onnx_model(weights: &PolicyWeights, doc: &str) -> ModelProto {
         }
     }
     ModelProto {
-        ir_version: IR_VERSION,
-        producer_name: "hover-deploy".into(),
-        producer_version: env!("CARGO_PKG_VERSION").into(),
-        doc_string: doc.to_string(),
+        ir_version: Some(IR_VERSION),
+        producer_name: Some("hover-deploy".into()),
+        producer_version: Some(env!("CARGO_PKG_VERSION").into()),
+        doc_string: Some(doc.to_string()),
         graph: Some(GraphProto {
             node: nodes,
-            name: "hover_policy".into(),
+            name: Some("hover_policy".into()),
             initializer,
             input: vec![value_info(INPUT, inputs)],
             output: vec![value_info(OUTPUT, weights.output_size())],
+            ..Default::default()
         }),
+        // The default domain, `ai.onnx`, is the empty string.
         opset_import: vec![OperatorSetIdProto {
-            domain: String::new(),
-            version: OPSET,
+            domain: Some(String::new()),
+            version: Some(OPSET),
         }],
+        ..Default::default()
     }
 }
 

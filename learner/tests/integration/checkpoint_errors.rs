@@ -43,10 +43,7 @@ fn truncated_tensors_with_matching_hash_are_not_safetensors() {
     checkpoint.tensors.truncate(checkpoint.tensors.len() - 10);
     checkpoint.manifest.tensors_sha256 = {
         use sha2::Digest;
-        sha2::Sha256::digest(&checkpoint.tensors)
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
+        hover_core::hex::encode(&sha2::Sha256::digest(&checkpoint.tensors))
     };
     assert!(matches!(checkpoint.verify(), Err(CheckpointError::Safetensors(_))));
 }

@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use hover_proto::{Role, RunStatus};
+use hover_tests::logs::find as find_event;
 use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
 
 #[test]
@@ -23,7 +24,7 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     coordinator.kill9();
     std::thread::sleep(Duration::from_millis(500));
 
-    let _restarted = run.coordinator();
+    let restarted = run.coordinator();
     let recovered = wait_for(&address, Duration::from_secs(30), |s| {
         let alive = |role: Role| s.participants.iter().any(|p| p.role() == role && p.alive);
         alive(Role::Learner) && alive(Role::Actor)
@@ -33,7 +34,9 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     let run_after = recovered.run.clone().unwrap();
     assert_eq!(run_after.run_id, run_before.run_id, "the same run");
     assert!(run_after.epoch >= run_before.epoch);
-    assert!(logs.contains("coordinator: recovered run"), "{logs}");
+    let events = restarted.events();
+    let recovered_event = find_event(&events, "recovered run").unwrap_or_else(|| panic!("no recovery logged{logs}"));
+    assert_eq!(recovered_event.str("run"), Some(run_before.run_id.as_str()), "{logs}");
 
     let done = wait_for(&address, Duration::from_secs(120), |s| {
         matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)

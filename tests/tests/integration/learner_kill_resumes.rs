@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use hover_proto::RunStatus;
+use hover_tests::logs::find as find_event;
 use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
 
 const ORACLE_ITERATIONS: u64 = 40;
@@ -43,12 +44,12 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
     let logs = run.logs_text();
     let done = done.unwrap_or_else(|| panic!("the run did not finish after the learner restart{logs}"));
     assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
-    assert!(
-        restarted.log_text().contains("resuming oracle from checkpoint"),
-        "{logs}"
-    );
-    assert!(
-        restarted.log_text().contains(&format!("(iteration {newest})")),
+    let events = restarted.events();
+    let resumed = find_event(&events, "resuming from checkpoint").unwrap_or_else(|| panic!("no resume{logs}"));
+    assert_eq!(resumed.str("phase"), Some("oracle"), "{logs}");
+    assert_eq!(
+        resumed.u64("iteration"),
+        Some(newest),
         "resumed from iteration {newest}{logs}"
     );
 

@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use hover_proto::RunStatus;
+use hover_tests::logs::find as find_event;
 use hover_tests::{run_status, wait_for_with, LocalRun, TINY_CONFIG};
 
 #[test]
@@ -28,10 +29,14 @@ fn tiny_run_completes_with_tls_on_every_connection() {
         );
     }
     coordinator.kill9();
-    let learner_log = learner.log_text();
-    assert!(
-        learner_log.contains(&format!("advertised as https://127.0.0.1:{}", run.learner_port)),
-        "{learner_log}"
+    let learner_events = learner.events();
+    let serving = find_event(&learner_events, "serving actors").unwrap_or_else(|| panic!("{logs}"));
+    assert_eq!(
+        serving.str("advertised"),
+        Some(format!("https://127.0.0.1:{}", run.learner_port).as_str()),
+        "{logs}"
     );
-    assert!(coordinator.log_text().contains("(https)"), "{}", coordinator.log_text());
+    let coordinator_events = coordinator.events();
+    let listening = find_event(&coordinator_events, "listening").unwrap_or_else(|| panic!("{logs}"));
+    assert_eq!(listening.str("scheme"), Some("https"), "{logs}");
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
-use hover_tests::{binary, wait_for_with, LocalRun, TestCertificate, TINY_CONFIG, TOKEN};
+use hover_tests::{binary, logs, wait_for_with, LocalRun, TestCertificate, TINY_CONFIG, TOKEN};
 
 /// `hover ARGS…` with the TLS environment variables cleared, so that only the flags count.
 fn hover(args: &[&str]) -> Output {
@@ -14,7 +14,11 @@ fn hover(args: &[&str]) -> Output {
     for variable in ["HOVER_TLS_CERT", "HOVER_TLS_KEY", "HOVER_TLS_CA", "HOVER_TLS_DOMAIN"] {
         command.env_remove(variable);
     }
-    command.args(args).output().expect("running hover")
+    command
+        .env(logs::FORMAT_VARIABLE, "json")
+        .args(args)
+        .output()
+        .expect("running hover")
 }
 
 fn hover_status(address: &str, extra: &[&str]) -> Output {
@@ -145,7 +149,7 @@ fn bad_tls_files_stop_the_coordinator_naming_the_file() {
             text(&output)
         );
         assert!(
-            !String::from_utf8_lossy(&output.stdout).contains("listening on"),
+            logs::find(&logs::events(&stderr), "listening").is_none(),
             "{flags:?}: {}",
             text(&output)
         );

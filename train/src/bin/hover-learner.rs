@@ -1,5 +1,5 @@
 //! `hover-learner`: the learner of a distributed run. Every setting comes from a flag or an environment
-//! variable; logs go to stdout; fatal errors exit non-zero.
+//! variable; logs go to stderr; fatal errors exit non-zero.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -40,6 +40,9 @@ struct Cli {
     /// Largest gRPC message in either direction (bytes).
     #[arg(long, env = "HOVER_MAX_MESSAGE_BYTES", default_value_t = hover_proto::limits::DEFAULT_MAX_MESSAGE_BYTES)]
     max_message_bytes: usize,
+    /// Logs on stderr: `human`, or `json` (one object per line); `RUST_LOG` filters them (default `info`).
+    #[arg(long, env = "HOVER_LOG_FORMAT", default_value = "human")]
+    log_format: hover_core::logging::LogFormat,
     #[command(flatten)]
     server_tls: ServerTlsArgs,
     #[command(flatten)]
@@ -48,6 +51,7 @@ struct Cli {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    hover_core::logging::init(cli.log_format)?;
     let options = LearnerOptions {
         coordinator: cli.coordinator,
         token: cli.token,

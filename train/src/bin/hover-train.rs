@@ -37,7 +37,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let config = RunConfig::load(cli.config.as_deref(), &cli.overrides)?;
     std::fs::create_dir_all(&cli.out).with_context(|| format!("creating {}", cli.out.display()))?;
-    let resolved = cli.out.join("config.toml");
+    let resolved = cli.out.join(hover_core::file_names::RUN_CONFIG_FILE);
     std::fs::write(&resolved, config.to_toml()?).with_context(|| format!("writing {}", resolved.display()))?;
     println!(
         "run '{}': {} environments, writing to {}",

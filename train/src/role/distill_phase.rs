@@ -36,7 +36,7 @@ impl PhaseLearner for StudentLearner {
             RoleError::Protocol("distillation needs an oracle checkpoint, and the store has none".into())
         })?;
         let oracle = PpoLearner::from_checkpoint(&oracle_checkpoint)?;
-        println!("learner: distilling the oracle of checkpoint {}", oracle_meta.id);
+        tracing::info!(oracle_checkpoint = %oracle_meta.id, "distilling");
         let student = resume_or_new(
             context,
             phase,

@@ -94,12 +94,12 @@ pub async fn heartbeats(
                 if reply.reregister {
                     match register(&mut client, &who).await {
                         Ok((new_id, state, new_interval)) => {
-                            println!("learner: registered again as {new_id}");
+                            tracing::info!(id = %new_id, "registered again");
                             id = new_id;
                             interval = new_interval;
                             run.send_replace(state);
                         }
-                        Err(error) => println!("learner: registering again failed: {error}"),
+                        Err(error) => tracing::warn!(%error, "registering again failed"),
                     }
                 } else if let Some(state) = reply.run {
                     run.send_if_modified(|current| {
@@ -109,7 +109,7 @@ pub async fn heartbeats(
                     });
                 }
             }
-            Err(status) => println!("learner: heartbeat failed: {}", status.message()),
+            Err(status) => tracing::warn!(error = status.message(), "heartbeat failed"),
         }
     }
 }

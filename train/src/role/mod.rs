@@ -118,7 +118,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         path: options.out.clone(),
         source,
     })?;
-    let resolved = options.out.join("config.toml");
+    let resolved = options.out.join(hover_core::file_names::RUN_CONFIG_FILE);
     std::fs::write(&resolved, config.to_toml()?).map_err(|source| TrainError::Io { path: resolved, source })?;
     let model = RobotModel::h1();
     let spec = env_spec(&model, &config.env)?;
@@ -155,7 +155,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         .add_service(service)
         .serve_with_incoming(TcpListenerStream::new(listener));
     let server = tokio::spawn(server);
-    println!("learner: serving actors on {bound} (advertised as {advertise})");
+    tracing::info!(address = %bound, advertised = %advertise, "serving actors");
 
     let who = link::Identity {
         instance_id: options.instance_id.clone(),
@@ -163,7 +163,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         advertise,
     };
     let (id, state, interval) = link::register(&mut client, &who).await?;
-    println!("learner: registered as {id}");
+    tracing::info!(id = %id, "registered");
     let (run_tx, run_rx) = watch::channel(state);
     let report = Arc::new(Mutex::new(link::Report::default()));
     let heartbeat = tokio::spawn(link::heartbeats(
@@ -204,10 +204,7 @@ async fn connect_with_retry(options: &LearnerOptions, auth: &AttachBearer) -> Re
             Ok(channel) => return Ok(transport::coordinator_client(channel, auth.clone(), options.limits)),
             Err(error) if error.is_settings() => return Err(error.into()),
             Err(error) => {
-                println!(
-                    "learner: coordinator at {}: {error}; retrying in {delay:?}",
-                    options.coordinator
-                );
+                tracing::warn!(coordinator = %options.coordinator, %error, retry_in = ?delay, "coordinator unreachable");
                 tokio::time::sleep(delay).await;
                 delay = (delay * 2).min(std::time::Duration::from_secs(5));
             }

@@ -7,8 +7,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
+use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_learner::{Checkpoint, CheckpointManifest};
-use hover_proto::env_spec::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_proto::trajectory::TrajectoryRequirements;
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
 use prost::Message;
@@ -58,7 +58,7 @@ pub fn follow(
         let phase = state.phase.clone().unwrap_or_default();
         match state.status() {
             RunStatus::Completed | RunStatus::Failed => {
-                println!("learner: run {}", state.status().as_str_name());
+                tracing::info!(status = state.status().as_str_name(), "run ended");
                 return Ok(());
             }
             RunStatus::Running | RunStatus::Paused => {}
@@ -126,7 +126,7 @@ fn with_retry<T>(what: &str, mut call: impl FnMut() -> Result<T, RoleError>) -> 
     loop {
         match call() {
             Err(error) if error.is_transient() && Instant::now() < deadline => {
-                println!("learner: {what}: {error}; retrying");
+                tracing::warn!(call = what, %error, "retrying");
                 std::thread::sleep(Duration::from_millis(500));
             }
             result => return result,
@@ -200,12 +200,7 @@ fn upload(
             files.clone(),
         ))
     })?;
-    println!(
-        "learner: checkpoint {} ({} iteration {iteration}{})",
-        stored.id,
-        phase.name,
-        if phase_end { ", phase end" } else { "" }
-    );
+    tracing::info!(checkpoint = %stored.id, phase = %phase.name, iteration, phase_end, "checkpoint uploaded");
     Ok(stored)
 }
 
@@ -289,9 +284,11 @@ pub(super) fn resume_or_new<L>(
 ) -> Result<L, RoleError> {
     match newest_checkpoint(context, &phase.name)? {
         Some((meta, checkpoint)) => {
-            println!(
-                "learner: resuming {} from checkpoint {} (iteration {})",
-                phase.name, meta.id, meta.iteration
+            tracing::info!(
+                phase = %phase.name,
+                checkpoint = %meta.id,
+                iteration = meta.iteration,
+                "resuming from checkpoint"
             );
             resume(&checkpoint)
         }
@@ -367,9 +364,17 @@ fn run_phase<L: PhaseLearner>(
             .chain([fps, lag, stale])
             .collect();
         progress.row(&row)?;
-        println!(
-            "learner: {} {iteration:>5}/{target} | return {mean_return:>8.3} | length {mean_length:>6.1} | {} | {fps:>6.0} steps/s | lag {lag:.2} | stale {stale}",
-            phase.name, update.summary
+        tracing::info!(
+            phase = %phase.name,
+            iteration,
+            target,
+            mean_return,
+            mean_length,
+            update = %update.summary,
+            steps_per_s = fps.round(),
+            policy_lag = lag,
+            stale,
+            "iteration"
         );
         report(
             context,

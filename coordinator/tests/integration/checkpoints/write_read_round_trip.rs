@@ -4,7 +4,7 @@ use sha2::{Digest, Sha256};
 use super::request;
 
 fn hex(data: &[u8]) -> String {
-    Sha256::digest(data).iter().map(|byte| format!("{byte:02x}")).collect()
+    hover_core::hex::encode(&Sha256::digest(data))
 }
 
 #[test]
