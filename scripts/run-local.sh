@@ -7,4 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 eval "$(scripts/setup-libtorch.sh)"
 cargo build --release --locked -p hover-coordinator -p hover-train -p hover-actor --bins
-exec target/release/hover run --local --config configs/quickstart.toml --run-dir runs/quickstart "$@"
+# runs/quickstart unless the arguments name another run directory (clap refuses a repeated flag).
+run_dir=(--run-dir runs/quickstart)
+for argument in "$@"; do
+  case "$argument" in --run-dir|--run-dir=*) run_dir=() ;; esac
+done
+exec target/release/hover run --local --config configs/quickstart.toml ${run_dir[@]+"${run_dir[@]}"} "$@"
