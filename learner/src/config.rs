@@ -200,6 +200,12 @@ pub struct DaggerConfig {
     pub num_learning_epochs: usize,
     /// Minibatches per pass.
     pub num_mini_batches: usize,
+    /// How many of the newest batches each update draws its minibatches from: DAgger's aggregated data
+    /// set, bounded. 1 (the official code) regresses on the newest batch alone. More keeps the same
+    /// number and size of minibatch steps but draws them from a wider set of the student's own states,
+    /// and holds that many batches in memory (4 bytes per observation and label value). The window is
+    /// not part of a checkpoint: a resumed learner refills it from its next batches.
+    pub replay_batches: usize,
     /// Global gradient norm bound; none by default.
     pub max_grad_norm: Option<f64>,
     /// Student observation normaliser.
@@ -217,6 +223,7 @@ impl Default for DaggerConfig {
             learning_rate: 5e-4,
             num_learning_epochs: 5,
             num_mini_batches: 4,
+            replay_batches: 1,
             max_grad_norm: None,
             obs_normalization: NormalizerConfig::default(),
             adam: AdamConfig::default(),
@@ -231,6 +238,7 @@ impl DaggerConfig {
         positive("learning_rate", self.learning_rate)?;
         at_least_one("num_learning_epochs", self.num_learning_epochs)?;
         at_least_one("num_mini_batches", self.num_mini_batches)?;
+        at_least_one("replay_batches", self.replay_batches)?;
         if let Some(norm) = self.max_grad_norm {
             positive("max_grad_norm", norm)?;
         }

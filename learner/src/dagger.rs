@@ -1,5 +1,7 @@
 //! DAgger distillation of the student: a deterministic MLP regressed onto the oracle's mean actions.
 
+use std::collections::VecDeque;
+
 use hover_core::policy::PolicyWeights;
 use tch::{Device, Tensor};
 
@@ -53,6 +55,8 @@ pub struct DaggerLearner {
     optimizer: Adam,
     iteration: u64,
     rng: LearnerRng,
+    /// The newest `config.replay_batches` batches as (observations, labels), oldest first.
+    replay: VecDeque<(Tensor, Tensor)>,
 }
 
 impl DaggerLearner {
@@ -81,6 +85,7 @@ impl DaggerLearner {
             optimizer,
             iteration: 0,
             rng,
+            replay: VecDeque::new(),
         })
     }
 
@@ -129,13 +134,27 @@ impl DaggerLearner {
         }
         let observations = matrix(&batch.observations, batch.samples, self.dims.observations, self.device)?;
         let labels = matrix(&batch.oracle_actions, batch.samples, self.dims.actions, self.device)?;
+        if self.replay.len() == self.config.replay_batches {
+            self.replay.pop_front();
+        }
+        self.replay
+            .push_back((observations.shallow_clone(), labels.shallow_clone()));
+        let (window_observations, window_labels) = if self.replay.len() == 1 {
+            (observations.shallow_clone(), labels)
+        } else {
+            let (observations, labels): (Vec<&Tensor>, Vec<&Tensor>) = self.replay.iter().map(|(o, l)| (o, l)).unzip();
+            (Tensor::f_cat(&observations, 0)?, Tensor::f_cat(&labels, 0)?)
+        };
+        let window_samples = window_observations.size()[0] as usize;
+        // The same minibatch steps as on the newest batch alone, drawn from the whole window.
+        let steps_per_epoch = batch.samples / minibatch_size;
         let (mut loss_total, mut grad_total, mut steps) = (0.0, 0.0, 0usize);
         for _ in 0..self.config.num_learning_epochs {
-            let permutation = self.rng.permutation(batch.samples);
-            for chunk in permutation.chunks_exact(minibatch_size) {
+            let permutation = self.rng.permutation(window_samples);
+            for chunk in permutation.chunks_exact(minibatch_size).take(steps_per_epoch) {
                 let indices = Tensor::from_slice(chunk).f_to_device(self.device)?;
-                let predicted = self.forward(&observations.f_index_select(0, &indices)?)?;
-                let loss = distillation_loss(&predicted, &labels.f_index_select(0, &indices)?)?;
+                let predicted = self.forward(&window_observations.f_index_select(0, &indices)?)?;
+                let loss = distillation_loss(&predicted, &window_labels.f_index_select(0, &indices)?)?;
                 let loss_value = scalar(&loss)?;
                 if !loss_value.is_finite() {
                     return Err(LearnerError::NonFiniteUpdate { what: "loss" });

@@ -10,6 +10,8 @@
 //! cargo run --release -p hover-train --example learning_bench -- --config configs/quickstart.toml
 //! # evaluate a finished run instead of training one:
 //! cargo run --release -p hover-train --example learning_bench -- --evaluate runs/learning_bench
+//! # a new student from an oracle trained earlier:
+//! cargo run --release -p hover-train --example learning_bench -- --oracle runs/learning_bench/oracle --out runs/student_b
 //! ```
 //!
 //! It writes `learning_bench.md` and `learning_bench.json` into the run directory.
@@ -25,6 +27,7 @@ use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_core::motion::{builtin, gait_summary, import_file, ImportOptions, MotionClip, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
+use hover_learner::{Checkpoint, PpoLearner};
 use hover_train::{distill_student, load_motions, train_oracle, RunConfig, POLICY_FILE};
 
 #[derive(Parser)]
@@ -42,6 +45,10 @@ struct Cli {
     /// Minutes of DAgger (default: the config's schedule).
     #[arg(long)]
     distill_minutes: Option<f64>,
+    /// Distil this oracle checkpoint (an earlier run's `oracle/`) instead of training one; its policy is
+    /// copied into the run directory and evaluated with the student.
+    #[arg(long, value_name = "DIR")]
+    oracle: Option<PathBuf>,
     /// The run directory.
     #[arg(long, default_value = "runs/learning_bench")]
     out: PathBuf,
@@ -83,7 +90,7 @@ fn main() -> Result<()> {
             overrides.push(format!("schedule.distill_minutes={m}"));
         }
         let config = RunConfig::load(Some(&cli.config), &overrides)?;
-        train(&config, &cli.out)?;
+        train(&config, &cli.out, cli.oracle.as_deref())?;
         config
     };
 
@@ -169,22 +176,25 @@ fn max_seconds(cli: &Cli, set: &str) -> f64 {
     }
 }
 
-fn train(config: &RunConfig, out: &Path) -> Result<()> {
+fn train(config: &RunConfig, out: &Path, trained_oracle: Option<&Path>) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join(RUN_CONFIG_FILE), config.to_toml()?)?;
-    let oracle = train_oracle(config, out, |it| {
-        if it.iteration % 50 == 0 {
-            println!(
-                "oracle {:>5} | {:>5.0} s | length {:>6.1} | survival {:.2} | lr {:.1e} | σ {:.3}",
-                it.iteration,
-                it.elapsed_s,
-                it.episodes.mean_length,
-                it.episodes.survival,
-                it.stats.learning_rate,
-                it.stats.mean_noise_std
-            );
-        }
-    })?;
+    let oracle = match trained_oracle {
+        Some(dir) => copy_oracle(dir, &out.join("oracle"))?,
+        None => train_oracle(config, out, |it| {
+            if it.iteration % 50 == 0 {
+                println!(
+                    "oracle {:>5} | {:>5.0} s | length {:>6.1} | survival {:.2} | lr {:.1e} | σ {:.3}",
+                    it.iteration,
+                    it.elapsed_s,
+                    it.episodes.mean_length,
+                    it.episodes.survival,
+                    it.stats.learning_rate,
+                    it.stats.mean_noise_std
+                );
+            }
+        })?,
+    };
     distill_student(config, &oracle, out, |it| {
         if it.iteration % 50 == 0 {
             println!(
@@ -194,6 +204,17 @@ fn train(config: &RunConfig, out: &Path) -> Result<()> {
         }
     })?;
     Ok(())
+}
+
+/// Loads the oracle checkpoint in `dir` and writes it with its acting policy into `copy`.
+fn copy_oracle(dir: &Path, copy: &Path) -> Result<PpoLearner> {
+    let checkpoint =
+        Checkpoint::read_from_dir(dir).with_context(|| format!("reading the oracle in {}", dir.display()))?;
+    let oracle = PpoLearner::from_checkpoint(&checkpoint).with_context(|| format!("loading {}", dir.display()))?;
+    checkpoint.write_to_dir(copy)?;
+    let policy = copy.join(POLICY_FILE);
+    std::fs::write(&policy, oracle.export_acting_policy()?).with_context(|| format!("writing {}", policy.display()))?;
+    Ok(oracle)
 }
 
 fn read_policy(phase_dir: &Path) -> Result<MlpPolicy> {

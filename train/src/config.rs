@@ -69,8 +69,9 @@ impl RunConfig {
         };
         let mut table: toml::Table = toml::from_str(text).map_err(|e| in_file(e.to_string()))?;
         let base = table.clone();
+        let defaults = toml::Table::try_from(RunConfig::default()).map_err(|e| in_file(e.to_string()))?;
         let check = |t: &toml::Table| RunConfig::from_table(t.clone()).map(|_| ());
-        if let Err(error) = apply_overrides(&mut table, overrides, check) {
+        if let Err(error) = apply_overrides(&mut table, &defaults, overrides, check) {
             // A file that is refused by itself is the file's error, unless an override mends it.
             return Err(match (error, RunConfig::from_table(base)) {
                 (OverrideError::Rejected { .. }, Err(message)) => in_file(message),
@@ -181,5 +182,34 @@ mod tests {
         let config = RunConfig::load(None, &["env.seed=9".into()]).unwrap();
         let again: RunConfig = toml::from_str(&config.to_toml().unwrap()).unwrap();
         assert_eq!(config, again);
+    }
+
+    /// `a.b.c` and the value of every non-table value under `table`.
+    fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+        for (key, value) in table {
+            let path = if prefix.is_empty() {
+                key.clone()
+            } else {
+                format!("{prefix}.{key}")
+            };
+            match value {
+                toml::Value::Table(inner) => leaves(inner, &path, out),
+                other => out.push((path, other.clone())),
+            }
+        }
+    }
+
+    #[test]
+    fn every_field_can_be_set_alone_over_an_empty_file() {
+        let defaults = toml::Table::try_from(RunConfig::default()).unwrap();
+        let mut fields = Vec::new();
+        leaves(&defaults, "", &mut fields);
+        assert!(fields.len() > 100, "only {} fields", fields.len());
+        for (path, value) in fields {
+            let assignment = format!("{path}={value}");
+            let config = RunConfig::parse("", "empty.toml", std::slice::from_ref(&assignment))
+                .unwrap_or_else(|e| panic!("{assignment}: {e}"));
+            assert_eq!(config, RunConfig::default(), "{assignment} changed other fields");
+        }
     }
 }

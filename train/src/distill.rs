@@ -72,6 +72,18 @@ pub fn distill_student(
     let mut progress = ProgressLog::create(out, "distill", &COLUMNS)?;
     let n = env.num_envs();
     let teacher_width = env.teacher_layout().teacher.len();
+    if oracle.dims().observations != teacher_width || oracle.dims().actions != env.num_actions() {
+        return Err(TrainError::Config {
+            file: "run config".into(),
+            message: format!(
+                "the oracle takes {} observations and gives {} actions; this run's environment has {teacher_width} \
+                 and {}: distil with the config the oracle was trained with",
+                oracle.dims().observations,
+                oracle.dims().actions,
+                env.num_actions()
+            ),
+        });
+    }
 
     let started = Instant::now();
     let schedule = &config.schedule;

@@ -3,12 +3,12 @@
 
 use hover_core::motion::MotionSource;
 use hover_core::schedule::Schedule;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::ActorError;
 use crate::env::{EnvConfig, ObservationSet};
 
-#[derive(Clone, Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RolloutConfig {
     pub motions: MotionSource,

@@ -89,7 +89,7 @@ fn with_overrides(text: &str, file: &str, overrides: &[String]) -> Result<String
         return Ok(text.to_string());
     }
     let mut table = parse_table(text, file)?;
-    apply_overrides(&mut table, overrides, check_run_config)?;
+    apply_overrides(&mut table, &defaults_table(), overrides, check_run_config)?;
     toml::to_string(&table).map_err(|e| RuntimeError::Config {
         file: file.to_string(),
         message: e.to_string(),
@@ -102,11 +102,12 @@ fn refuse_changes(text: &str, file: &str, overrides: &[String]) -> Result<(), Ru
         return Ok(());
     }
     let saved = parse_table(text, file)?;
+    let defaults = defaults_table();
     let changing: Vec<String> = overrides
         .iter()
         .filter(|assignment| {
             let mut changed = saved.clone();
-            apply_override(&mut changed, assignment).is_err() || changed != saved
+            apply_override(&mut changed, &defaults, assignment).is_err() || changed != saved
         })
         .cloned()
         .collect();
@@ -133,6 +134,13 @@ fn parse_table(text: &str, file: &str) -> Result<toml::Table, RuntimeError> {
 /// What the coordinator reads of a run config, as a check of overrides: the phase pipeline and the
 /// rollout (environment, motions, schedule) with its environment spec. The learner's tables (`ppo`,
 /// `dagger`) are checked by the learner when it joins.
+/// The defaults of the run config's tables that the coordinator reads (motions, schedule, env), which a
+/// dotted override of one of their fields merges into. The learner's own tables (`ppo`, `dagger`) fill
+/// in their defaults field by field when it parses them.
+fn defaults_table() -> toml::Table {
+    toml::Table::try_from(RolloutConfig::default()).unwrap_or_default()
+}
+
 fn check_run_config(table: &toml::Table) -> Result<(), String> {
     let rollout: RolloutConfig = toml::Value::Table(table.clone())
         .try_into()

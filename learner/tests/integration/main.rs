@@ -8,6 +8,7 @@ mod batch_validation;
 mod checkpoint_errors;
 mod checkpoint_round_trip;
 mod config_validation;
+mod dagger_replay_window;
 mod distillation_loss;
 mod gae_hand_computed;
 mod loss_clipping;

@@ -1,9 +1,10 @@
 //! `hover-train`: trains the oracle with PPO and distils the student with DAgger, in one process.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 use clap::Parser;
+use hover_learner::{Checkpoint, PpoLearner};
 use hover_train::{distill_student, train_oracle, RunConfig};
 
 #[derive(Parser)]
@@ -25,11 +26,16 @@ struct Cli {
     /// Which phases to run.
     #[arg(long, value_enum, default_value = "all")]
     phases: Phases,
+    /// With `--phases distill`: the oracle checkpoint directory to distil (an earlier run's `oracle/`).
+    #[arg(long, value_name = "DIR")]
+    oracle: Option<PathBuf>,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
 enum Phases {
     Oracle,
+    /// Distil an oracle trained earlier (`--oracle`) into a new student.
+    Distill,
     All,
 }
 
@@ -46,8 +52,42 @@ fn main() -> anyhow::Result<()> {
         cli.out.display()
     );
 
+    let oracle = match (cli.phases, &cli.oracle) {
+        (Phases::Distill, Some(dir)) => {
+            let checkpoint =
+                Checkpoint::read_from_dir(dir).with_context(|| format!("reading the oracle in {}", dir.display()))?;
+            PpoLearner::from_checkpoint(&checkpoint)
+                .with_context(|| format!("loading the oracle in {}", dir.display()))?
+        }
+        (Phases::Distill, None) => bail!("--phases distill needs --oracle DIR, the oracle checkpoint to distil"),
+        (_, Some(_)) => bail!("--oracle is for --phases distill; the other phases train their own oracle"),
+        (_, None) => train_oracle_reporting(&config, &cli.out)?,
+    };
+    if cli.phases == Phases::Oracle {
+        return Ok(());
+    }
+    let mut student_curve = Vec::new();
+    distill_student(&config, &oracle, &cli.out, |it| {
+        student_curve.push([it.episodes.mean_length, it.episodes.survival, it.stats.mean_loss]);
+        println!(
+            "distill {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | loss {:>8.4} | {:>5.0} steps/s",
+            it.iteration,
+            it.elapsed_s,
+            it.episodes.mean_return,
+            it.episodes.mean_length,
+            it.episodes.survival,
+            it.stats.mean_loss,
+            it.fps
+        );
+    })?;
+    print_change("distill", &["episode length", "survival", "loss"], &student_curve);
+    Ok(())
+}
+
+/// Trains the oracle, printing one line per iteration and how its curves moved.
+fn train_oracle_reporting(config: &RunConfig, out: &Path) -> anyhow::Result<PpoLearner> {
     let mut oracle_curve = Vec::new();
-    let oracle = train_oracle(&config, &cli.out, |it| {
+    let oracle = train_oracle(config, out, |it| {
         oracle_curve.push([it.episodes.mean_length, it.mean_tracking_reward, it.episodes.survival]);
         println!(
             "oracle {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | tracking/step {:>6.3} | \
@@ -69,25 +109,7 @@ fn main() -> anyhow::Result<()> {
         &["episode length", "tracking/step", "survival"],
         &oracle_curve,
     );
-    if matches!(cli.phases, Phases::Oracle) {
-        return Ok(());
-    }
-    let mut student_curve = Vec::new();
-    distill_student(&config, &oracle, &cli.out, |it| {
-        student_curve.push([it.episodes.mean_length, it.episodes.survival, it.stats.mean_loss]);
-        println!(
-            "distill {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | loss {:>8.4} | {:>5.0} steps/s",
-            it.iteration,
-            it.elapsed_s,
-            it.episodes.mean_return,
-            it.episodes.mean_length,
-            it.episodes.survival,
-            it.stats.mean_loss,
-            it.fps
-        );
-    })?;
-    print_change("distill", &["episode length", "survival", "loss"], &student_curve);
-    Ok(())
+    Ok(oracle)
 }
 
 /// How a phase's curves moved: the mean of its first tenth of iterations against its last tenth.
