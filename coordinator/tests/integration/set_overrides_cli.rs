@@ -122,3 +122,19 @@ fn run_local_refuses_a_bad_override_before_starting_anything() {
     assert!(message.contains("schedule.oracle_iterations=abc"), "{message}");
     assert!(!run_dir.exists(), "children were prepared for a refused config");
 }
+
+#[test]
+fn regression_one_field_of_a_randomisation_table_is_set_alone() {
+    // Refused with "missing field `range` in `env.randomization.friction`" before a table the file
+    // lacks started from its defaults.
+    let dir = tempfile::tempdir().unwrap();
+    let run_dir = dir.path().join("run");
+    serve_until_listening(serve(&run_dir, &["env.randomization.friction.enabled=false"]));
+    let saved: toml::Table = toml::from_str(&std::fs::read_to_string(run_dir.join("config.toml")).unwrap()).unwrap();
+    let friction = &saved["env"]["randomization"]["friction"];
+    assert_eq!(friction["enabled"].as_bool(), Some(false));
+    assert_eq!(friction["range"].as_array().map(Vec::len), Some(2), "{friction}");
+
+    // The same command line restarts the same run.
+    serve_until_listening(serve(&run_dir, &["env.randomization.friction.enabled=false"]));
+}

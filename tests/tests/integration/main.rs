@@ -8,6 +8,7 @@ mod deploy_runs_a_checkpoint_pulled_from_a_local_run;
 mod end_to_end_run;
 mod evaluation_units_split_across_actors;
 mod guards_refuse_bad_requests;
+mod hover_train_distils_an_earlier_oracle;
 mod interop_numpy;
 mod interop_tensorboard;
 mod learner_kill_resumes;

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use hover_learner::Checkpoint;
+use hover_learner::{Checkpoint, PpoDims, PpoLearner};
 use hover_train::{distill_student, train_oracle, RunConfig};
 
 fn config_path(name: &str) -> std::path::PathBuf {
@@ -52,4 +52,23 @@ fn tiny_run_trains_distils_and_checkpoints() {
     assert_eq!(csv.lines().count(), 3);
     assert!(csv.starts_with("iteration,Train/mean_reward,Train/mean_episode_length"));
     assert!(csv.lines().next().unwrap().contains("Episode_Reward/"));
+}
+
+#[test]
+fn an_oracle_of_other_widths_is_refused_naming_both() {
+    let config = RunConfig::load(Some(&config_path("quickstart.toml")), &["env.num_envs=2".into()]).unwrap();
+    let dims = PpoDims {
+        observations: 5,
+        critic_observations: 6,
+        actions: 19,
+    };
+    let oracle = PpoLearner::new(config.ppo.clone(), dims).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let error = distill_student(&config, &oracle, out.path(), |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("takes 5 observations") && error.contains("913"),
+        "{error}"
+    );
 }
