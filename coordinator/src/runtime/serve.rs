@@ -131,9 +131,6 @@ fn parse_table(text: &str, file: &str) -> Result<toml::Table, RuntimeError> {
     })
 }
 
-/// What the coordinator reads of a run config, as a check of overrides: the phase pipeline and the
-/// rollout (environment, motions, schedule) with its environment spec. The learner's tables (`ppo`,
-/// `dagger`) are checked by the learner when it joins.
 /// The defaults of the run config's tables that the coordinator reads (motions, schedule, env), which a
 /// dotted override of one of their fields merges into. The learner's own tables (`ppo`, `dagger`) fill
 /// in their defaults field by field when it parses them.
@@ -141,6 +138,9 @@ fn defaults_table() -> toml::Table {
     toml::Table::try_from(RolloutConfig::default()).unwrap_or_default()
 }
 
+/// What the coordinator reads of a run config, as a check of overrides: the phase pipeline and the
+/// rollout (environment, motions, schedule) with its environment spec. The learner's tables (`ppo`,
+/// `dagger`) are checked by the learner when it joins.
 fn check_run_config(table: &toml::Table) -> Result<(), String> {
     let rollout: RolloutConfig = toml::Value::Table(table.clone())
         .try_into()
