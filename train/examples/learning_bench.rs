@@ -27,8 +27,8 @@ use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_core::motion::{builtin, gait_summary, import_file, ImportOptions, MotionClip, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
-use hover_learner::{Checkpoint, PpoLearner};
-use hover_train::{distill_student, load_motions, train_oracle, RunConfig, POLICY_FILE};
+use hover_learner::PpoLearner;
+use hover_train::{distill_student, load_motions, load_oracle, save_phase, train_oracle, RunConfig, POLICY_FILE};
 
 #[derive(Parser)]
 #[command(about = "Train with a fixed budget, evaluate on training and held-out clips, print one table")]
@@ -208,12 +208,8 @@ fn train(config: &RunConfig, out: &Path, trained_oracle: Option<&Path>) -> Resul
 
 /// Loads the oracle checkpoint in `dir` and writes it with its acting policy into `copy`.
 fn copy_oracle(dir: &Path, copy: &Path) -> Result<PpoLearner> {
-    let checkpoint =
-        Checkpoint::read_from_dir(dir).with_context(|| format!("reading the oracle in {}", dir.display()))?;
-    let oracle = PpoLearner::from_checkpoint(&checkpoint).with_context(|| format!("loading {}", dir.display()))?;
-    checkpoint.write_to_dir(copy)?;
-    let policy = copy.join(POLICY_FILE);
-    std::fs::write(&policy, oracle.export_acting_policy()?).with_context(|| format!("writing {}", policy.display()))?;
+    let oracle = load_oracle(dir).with_context(|| format!("loading the oracle in {}", dir.display()))?;
+    save_phase(copy, &oracle.checkpoint()?, &oracle.export_acting_policy()?)?;
     Ok(oracle)
 }
 

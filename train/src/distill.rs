@@ -60,17 +60,6 @@ pub fn distill_student(
     let labels_of = LabelConversion::new(&config.env, &model);
     env_config.track_masked_keypoints_only = true;
     let mut env = VecEnv::new(&model, &env_config, motions)?;
-    let dims = DaggerDims {
-        observations: env.student_layout().student.len(),
-        actions: env.num_actions(),
-    };
-    let mut student = DaggerLearner::new(config.dagger.clone(), dims)?;
-    std::fs::create_dir_all(out).map_err(|source| TrainError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
-    let mut progress = ProgressLog::create(out, "distill", &COLUMNS)?;
-    let n = env.num_envs();
     let teacher_width = env.teacher_layout().teacher.len();
     if oracle.dims().observations != teacher_width || oracle.dims().actions != env.num_actions() {
         return Err(TrainError::Config {
@@ -84,6 +73,17 @@ pub fn distill_student(
             ),
         });
     }
+    let dims = DaggerDims {
+        observations: env.student_layout().student.len(),
+        actions: env.num_actions(),
+    };
+    let mut student = DaggerLearner::new(config.dagger.clone(), dims)?;
+    std::fs::create_dir_all(out).map_err(|source| TrainError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let mut progress = ProgressLog::create(out, "distill", &COLUMNS)?;
+    let n = env.num_envs();
 
     let started = Instant::now();
     let schedule = &config.schedule;

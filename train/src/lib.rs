@@ -21,7 +21,7 @@ pub use config::{MotionSource, RunConfig, Schedule};
 pub use distill::{distill_student, DistillIteration, LabelConversion};
 pub use log::{tensorboard_tag, CsvLog, EpisodeSummary, ProgressLog, TENSORBOARD_DIR};
 pub use motions::load_motions;
-pub use oracle::{train_oracle, OracleIteration};
+pub use oracle::{load_oracle, train_oracle, OracleIteration};
 
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
@@ -48,7 +48,7 @@ pub enum TrainError {
 pub use hover_core::file_names::POLICY_FILE;
 
 /// Writes the learner checkpoint and the acting policy next to it into `dir`.
-fn save_phase(dir: &Path, checkpoint: &Checkpoint, policy: &[u8]) -> Result<(), TrainError> {
+pub fn save_phase(dir: &Path, checkpoint: &Checkpoint, policy: &[u8]) -> Result<(), TrainError> {
     checkpoint.write_to_dir(dir)?;
     let path = dir.join(POLICY_FILE);
     hover_core::durable::replace_file(&path, policy).map_err(|source| TrainError::Io { path, source })

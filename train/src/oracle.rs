@@ -7,7 +7,7 @@ use std::time::Instant;
 use hover_actor::env::{CurriculaState, VecEnv};
 use hover_core::reward::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
 use hover_core::robot::RobotModel;
-use hover_learner::{PpoDims, PpoLearner, PpoStats, RolloutBatch};
+use hover_learner::{Checkpoint, PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
 use crate::baseline::PolicyObservation;
 use crate::log::{EpisodeSummary, ProgressLog};
@@ -48,6 +48,11 @@ const COLUMNS: [&str; 13] = [
     "Policy/mean_noise_std",
     "Perf/total_fps",
 ];
+
+/// The oracle checkpoint an earlier run left in `dir` (its `oracle/`), to distil again.
+pub fn load_oracle(dir: &Path) -> Result<PpoLearner, TrainError> {
+    Ok(PpoLearner::from_checkpoint(&Checkpoint::read_from_dir(dir)?)?)
+}
 
 /// Trains the oracle for the configured iterations or minutes; writes `oracle_progress.csv`, its
 /// TensorBoard events (`tb/oracle/`) and the final checkpoint (`oracle/`) under `out`, calling `report` after every iteration.

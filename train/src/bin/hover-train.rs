@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use hover_learner::{Checkpoint, PpoLearner};
-use hover_train::{distill_student, train_oracle, RunConfig};
+use hover_learner::PpoLearner;
+use hover_train::{distill_student, load_oracle, train_oracle, RunConfig};
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +42,15 @@ enum Phases {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let config = RunConfig::load(cli.config.as_deref(), &cli.overrides)?;
+    // Refused or loaded before anything is written into the run directory.
+    let trained_oracle = match (cli.phases, &cli.oracle) {
+        (Phases::Distill, Some(dir)) => {
+            Some(load_oracle(dir).with_context(|| format!("loading the oracle in {}", dir.display()))?)
+        }
+        (Phases::Distill, None) => bail!("--phases distill needs --oracle DIR, the oracle checkpoint to distil"),
+        (_, Some(_)) => bail!("--oracle is for --phases distill; the other phases train their own oracle"),
+        (_, None) => None,
+    };
     std::fs::create_dir_all(&cli.out).with_context(|| format!("creating {}", cli.out.display()))?;
     let resolved = cli.out.join(hover_core::file_names::RUN_CONFIG_FILE);
     std::fs::write(&resolved, config.to_toml()?).with_context(|| format!("writing {}", resolved.display()))?;
@@ -52,16 +61,9 @@ fn main() -> anyhow::Result<()> {
         cli.out.display()
     );
 
-    let oracle = match (cli.phases, &cli.oracle) {
-        (Phases::Distill, Some(dir)) => {
-            let checkpoint =
-                Checkpoint::read_from_dir(dir).with_context(|| format!("reading the oracle in {}", dir.display()))?;
-            PpoLearner::from_checkpoint(&checkpoint)
-                .with_context(|| format!("loading the oracle in {}", dir.display()))?
-        }
-        (Phases::Distill, None) => bail!("--phases distill needs --oracle DIR, the oracle checkpoint to distil"),
-        (_, Some(_)) => bail!("--oracle is for --phases distill; the other phases train their own oracle"),
-        (_, None) => train_oracle_reporting(&config, &cli.out)?,
+    let oracle = match trained_oracle {
+        Some(oracle) => oracle,
+        None => train_oracle_reporting(&config, &cli.out)?,
     };
     if cli.phases == Phases::Oracle {
         return Ok(());
