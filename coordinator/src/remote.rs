@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use hover_proto::auth::AttachBearer;
 use hover_proto::coordinator_client::CoordinatorClient;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{reassemble, unpack_checkpoint_files};
+use hover_proto::transfer::{checkpoint_dir_name, reassemble, unpack_checkpoint_files};
 use hover_proto::transport::{self, AuthChannel};
 use hover_proto::{
     CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role, RunStatus,
@@ -225,7 +225,8 @@ pub fn list(args: &RemoteArgs) -> Result<()> {
 }
 
 /// Downloads a checkpoint into `out/<id>/`, refusing it unless every file and the whole match the
-/// manifest's sha256.
+/// manifest's sha256 and the id and file names are plain names; the directory appears whole (written
+/// synced beside its place, then renamed) or not at all, and an existing one is never overwritten.
 pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
     runtime()?.block_on(async {
         let stream = client(args)
@@ -250,12 +251,15 @@ pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
                 meta.sha256
             );
         }
-        let dir = out.join(&meta.id);
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        for (name, data) in &files {
-            let path = dir.join(name);
-            std::fs::write(&path, data).with_context(|| format!("writing {}", path.display()))?;
+        let dir = out.join(checkpoint_dir_name(&done.header).context("checkpoint refused")?);
+        if dir.exists() {
+            bail!("{} exists: pull into another --out, or remove it first", dir.display());
         }
+        let contents: Vec<(&str, &[u8])> = files
+            .iter()
+            .map(|(name, data)| (name.as_str(), data.as_ref()))
+            .collect();
+        hover_core::durable::write_directory(&dir, &contents).with_context(|| format!("writing {}", dir.display()))?;
         println!(
             "pulled checkpoint {} ({} iteration {}, {} files, {} bytes, sha256 {} verified) into {}",
             meta.id,

@@ -22,7 +22,7 @@ use hover_deploy::recording_check::verify_recording;
 use hover_deploy::runtime::{LoopClock, RunReport, Runtime, RuntimeConfig};
 use hover_deploy::safety::SafetyConfig;
 use hover_deploy::sim_robot::{SimRobot, StampClock};
-use hover_deploy::teleop::{Clock, TeleopService};
+use hover_deploy::teleop::{Clock, TeleopService, INBOX_CAPACITY};
 use hover_deploy::timeline::Timeline;
 use hover_proto::tls::{ClientTlsArgs, ServerTlsArgs};
 use hover_proto::transport::{connect, server_builder, DEFAULT_CONNECT_TIMEOUT};
@@ -117,8 +117,12 @@ struct RunArgs {
     report: Option<PathBuf>,
     /// Take commands from a teleoperation stream served at this address (e.g. `0.0.0.0:50070`) instead
     /// of the clip; needs `--realtime`. The clip's first frame is still the starting pose.
-    #[arg(long)]
+    #[arg(long, requires = "teleop_token")]
     teleop_listen: Option<std::net::SocketAddr>,
+    /// The bearer token a teleoperation client must present (as every server of the project asks for
+    /// one); from the environment rather than the command line, which every user can read.
+    #[arg(long, env = "HOVER_TELEOP_TOKEN", hide_env_values = true, requires = "teleop_listen")]
+    teleop_token: Option<String>,
     /// Mix the teleoperation stream with the clip: these elements (command element names or modes, e.g.
     /// `omnih2o` for a headset's head and hands) come from the stream only, every other element from the
     /// clip. Without it the stream provides every element.
@@ -282,18 +286,20 @@ fn run(args: RunArgs) -> Result<()> {
         (Some(address), Some(start)) => {
             let clock_now: Clock = Arc::new(move || start.elapsed().as_secs_f64());
             let (service, mut teleop) = TeleopService::new(runtime_layout(&layout)?, clock_now);
+            let token = args.teleop_token.as_deref().unwrap_or_default();
+            let counters = service.clone();
             let server = tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(1)
                 .enable_all()
                 .build()?;
             server.spawn(
                 server_builder(teleop_tls.as_ref())?
-                    .add_service(service.into_server())
+                    .add_service(service.into_server(token).context("--teleop-token")?)
                     .serve(address),
             );
             let scheme = if teleop_tls.is_some() { "https" } else { "http" };
             println!("teleoperation stream served at {scheme}://{address}");
-            if args.teleop_elements.is_empty() {
+            let report = if args.teleop_elements.is_empty() {
                 runtime.run(&mut robot, &mut teleop, &timeline, recorder.as_mut(), None, clock)?
             } else {
                 let owned = owned_elements(&args.teleop_elements, &runtime_layout(&layout)?, runtime.masks())?;
@@ -317,7 +323,12 @@ fn run(args: RunArgs) -> Result<()> {
                     Some(&mut evaluation),
                     clock,
                 )?
-            }
+            };
+            println!(
+                "teleoperation: {} samples dropped because the loop fell behind (inbox of {INBOX_CAPACITY})",
+                counters.dropped()
+            );
+            report
         }
         _ => runtime.run(
             &mut robot,

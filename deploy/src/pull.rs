@@ -205,11 +205,8 @@ pub async fn pull_checkpoint(
         }
     }
     let files = unpack_checkpoint_files(&received.header, &received.payload)?;
-    // A name is joined to the output directory: it must not climb out of it or replace our description.
-    if let Some((name, _)) = files
-        .iter()
-        .find(|(n, _)| n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\']) || n == PULLED_FILE)
-    {
+    // The unpacker refused names that climb out of the output directory; none may replace our description.
+    if let Some((name, _)) = files.iter().find(|(n, _)| n == PULLED_FILE) {
         return Err(PullError::BadFileName {
             id: id.clone(),
             name: name.clone(),

@@ -5,9 +5,17 @@
 //! with the robot's; the loop's [`crate::command_source::CommandBuffer`] then masks out an element whose
 //! updates stop. A malformed update (unknown name, wrong width, non-finite value) is counted and dropped;
 //! it never ends the stream.
+//!
+//! Like every other server of the project, the stream refuses a call without the bearer token
+//! ([`TeleopService::into_server`]). The inbox holds at most [`INBOX_CAPACITY`] samples: when the loop
+//! falls behind, the oldest are dropped (the newest command is the one that matters) and counted.
 
+use std::collections::VecDeque;
 use std::convert::Infallible;
 use std::sync::{Arc, Mutex};
+
+use hover_proto::auth::{RequireBearer, TokenError};
+use tonic::service::interceptor::InterceptedService;
 
 use tokio_stream::StreamExt;
 use tonic::{Request, Response, Status, Streaming};
@@ -26,8 +34,18 @@ pub use proto::{CommandFrame, ElementUpdate, StreamSummary};
 /// The loop's clock, in seconds, as the server reads it when an update arrives.
 pub type Clock = Arc<dyn Fn() -> f64 + Send + Sync>;
 
-/// Updates received and not yet taken by the loop.
-type Inbox = Arc<Mutex<Vec<ElementSample>>>;
+/// At most this many samples wait for the loop (about 5 s of a 90 Hz headset streaming its head and
+/// hands); beyond it the oldest are dropped.
+pub const INBOX_CAPACITY: usize = 2048;
+
+/// Updates received and not yet taken by the loop, and how many were dropped because it was full.
+#[derive(Default)]
+struct Waiting {
+    samples: VecDeque<ElementSample>,
+    dropped: u64,
+}
+
+type Inbox = Arc<Mutex<Waiting>>;
 
 /// The gRPC side.
 #[derive(Clone)]
@@ -54,8 +72,21 @@ impl TeleopService {
         (service, TeleopSource { inbox })
     }
 
-    pub fn into_server(self) -> TeleopServer<TeleopService> {
-        TeleopServer::new(self)
+    /// The gRPC server, refusing every call that does not carry `token` as its bearer token.
+    pub fn into_server(
+        self,
+        token: &str,
+    ) -> Result<InterceptedService<TeleopServer<TeleopService>, RequireBearer>, TokenError> {
+        Ok(TeleopServer::with_interceptor(self, RequireBearer::new(token)?))
+    }
+
+    /// Samples dropped so far, over every stream, because the loop had not taken them before the inbox
+    /// filled.
+    pub fn dropped(&self) -> u64 {
+        self.inbox
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .dropped
     }
 
     /// The sample an update becomes, or `None` when it is malformed.
@@ -88,10 +119,18 @@ impl proto::teleop_server::Teleop for TeleopService {
             let samples: Vec<ElementSample> = frame.elements.iter().filter_map(|u| self.sample(u, now)).collect();
             summary.elements_applied += samples.len() as u64;
             summary.elements_rejected += (frame.elements.len() - samples.len()) as u64;
-            self.inbox
+            let mut inbox = self
+                .inbox
                 .lock()
-                .map_err(|_| Status::internal("the command inbox was poisoned by a panicked reader"))?
-                .extend(samples);
+                .map_err(|_| Status::internal("the command inbox was poisoned by a panicked reader"))?;
+            for sample in samples {
+                if inbox.samples.len() == INBOX_CAPACITY {
+                    inbox.samples.pop_front();
+                    inbox.dropped += 1;
+                    summary.elements_dropped += 1;
+                }
+                inbox.samples.push_back(sample);
+            }
         }
         Ok(Response::new(summary))
     }
@@ -103,7 +142,7 @@ impl CommandSource for TeleopSource {
     fn poll(&mut self, _now: f64, out: &mut Vec<ElementSample>) -> Result<(), Infallible> {
         // A poisoned lock still holds valid samples: a panicking server task cannot leave half a sample.
         let mut inbox = self.inbox.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        out.append(&mut inbox);
+        out.extend(inbox.samples.drain(..));
         Ok(())
     }
 }

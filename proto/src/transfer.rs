@@ -72,6 +72,12 @@ pub enum TransferError {
         declared: String,
         actual: String,
     },
+    #[error("meta.files[{name:?}]: not a plain file name (empty, `.`, `..`, a path separator or NUL)")]
+    UnsafeFileName { name: String },
+    #[error("meta.id {id:?}: not a plain directory name (empty, `.`, `..`, a path separator or NUL)")]
+    UnsafeCheckpointId { id: String },
+    #[error("meta.files[{name:?}]: named twice")]
+    DuplicateFileName { name: String },
     #[error("meta.files: files cover {files_total} bytes of a {payload}-byte payload")]
     UndeclaredBytes { files_total: u64, payload: u64 },
     #[error("transfer stream failed ({code:?}): {message}")]
@@ -340,8 +346,26 @@ impl ChunkMessage for PolicyChunk {
     }
 }
 
+/// Whether `name` is safe to join to a directory the receiver chose: one path component, no climbing
+/// out, nothing a file system treats specially.
+pub fn is_plain_name(name: &str) -> bool {
+    !(name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']))
+}
+
+/// The id of a pulled checkpoint, which a puller uses as a directory name: refused unless it is a plain
+/// name.
+pub fn checkpoint_dir_name(header: &CheckpointHeader) -> Result<&str, TransferError> {
+    let id = header.meta.as_ref().map(|meta| meta.id.as_str()).unwrap_or_default();
+    if is_plain_name(id) {
+        Ok(id)
+    } else {
+        Err(TransferError::UnsafeCheckpointId { id: id.to_string() })
+    }
+}
+
 /// Splits a checkpoint payload (the files of `header.meta.files` concatenated in order) back into files,
-/// checking each file's size and sha256 against the metadata.
+/// checking each file's size and sha256 against the metadata, and that every file name is a plain name
+/// named once (the sender chose them; the receiver joins them to its own directory).
 pub fn unpack_checkpoint_files(
     header: &CheckpointHeader,
     payload: &Bytes,
@@ -353,8 +377,18 @@ pub fn unpack_checkpoint_files(
         .unwrap_or_default();
     let payload_len = payload.len() as u64;
     let mut offset = 0u64;
-    let mut unpacked = Vec::with_capacity(files.len());
+    let mut unpacked: Vec<(String, Bytes)> = Vec::with_capacity(files.len());
     for file in files {
+        if !is_plain_name(&file.name) {
+            return Err(TransferError::UnsafeFileName {
+                name: file.name.clone(),
+            });
+        }
+        if unpacked.iter().any(|(name, _)| *name == file.name) {
+            return Err(TransferError::DuplicateFileName {
+                name: file.name.clone(),
+            });
+        }
         let end = offset.saturating_add(file.size);
         if end > payload_len {
             return Err(TransferError::FileOutsidePayload {
@@ -536,6 +570,62 @@ mod tests {
             TransferError::UndeclaredBytes {
                 files_total: 15,
                 payload: 16
+            }
+        );
+    }
+
+    fn one_file_checkpoint(id: &str, name: &str) -> (CheckpointHeader, Bytes) {
+        let data = b"weights".to_vec();
+        let meta = crate::v1::CheckpointMeta {
+            id: id.to_string(),
+            files: vec![crate::v1::CheckpointFile {
+                name: name.to_string(),
+                size: data.len() as u64,
+                sha256: sha256_hex(&data),
+            }],
+            ..Default::default()
+        };
+        let header = CheckpointHeader {
+            meta: Some(meta),
+            total_size: data.len() as u64,
+        };
+        (header, Bytes::from(data))
+    }
+
+    #[test]
+    fn regression_a_file_name_that_climbs_out_of_the_pull_directory_is_refused() {
+        for name in ["../../x", "..", ".", "", "a/b", "a\\b", "nul\0"] {
+            let (header, payload) = one_file_checkpoint("000001-oracle-00000010", name);
+            let error = unpack_checkpoint_files(&header, &payload).unwrap_err();
+            assert_eq!(error, TransferError::UnsafeFileName { name: name.to_string() });
+        }
+        let (header, payload) = one_file_checkpoint("000001-oracle-00000010", "policy.safetensors");
+        assert_eq!(unpack_checkpoint_files(&header, &payload).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn regression_a_checkpoint_id_that_climbs_out_of_the_pull_directory_is_refused() {
+        for id in ["../../etc", "..", "", "runs/x"] {
+            let (header, _) = one_file_checkpoint(id, "policy.safetensors");
+            let error = checkpoint_dir_name(&header).unwrap_err();
+            assert_eq!(error, TransferError::UnsafeCheckpointId { id: id.to_string() });
+        }
+        let (header, _) = one_file_checkpoint("000001-oracle-00000010", "policy.safetensors");
+        assert_eq!(checkpoint_dir_name(&header).unwrap(), "000001-oracle-00000010");
+    }
+
+    #[test]
+    fn a_file_named_twice_is_refused() {
+        let (mut header, _) = one_file_checkpoint("c", "policy.safetensors");
+        let meta = header.meta.as_mut().unwrap();
+        meta.files.push(meta.files[0].clone());
+        header.total_size *= 2;
+        let payload = Bytes::from(b"weightsweights".to_vec());
+        let error = unpack_checkpoint_files(&header, &payload).unwrap_err();
+        assert_eq!(
+            error,
+            TransferError::DuplicateFileName {
+                name: "policy.safetensors".into()
             }
         );
     }

@@ -18,6 +18,8 @@ mod robot_loop_with_safety_filter;
 mod safety_config_parsing;
 mod safety_filter_modes;
 mod safety_filter_never_emits_unsafe_targets;
+mod teleop_inbox_is_bounded;
 mod teleop_mixed_with_clip;
 mod teleop_stream_masks_stopped_elements;
+mod teleop_stream_requires_the_token;
 mod timeline_parsing;
