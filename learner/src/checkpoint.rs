@@ -86,7 +86,13 @@ impl Checkpoint {
 
     /// Reads and verifies a checkpoint directory.
     pub fn read_from_dir(dir: &Path) -> Result<Self, CheckpointError> {
-        let manifest_path = dir.join(MANIFEST_FILE);
+        Self::read_with_manifest(dir, MANIFEST_FILE)
+    }
+
+    /// Reads and verifies a checkpoint whose manifest in `dir` is named `manifest_file` (a checkpoint
+    /// store keeps its own `manifest.json` beside the learner's).
+    pub fn read_with_manifest(dir: &Path, manifest_file: &str) -> Result<Self, CheckpointError> {
+        let manifest_path = dir.join(manifest_file);
         let manifest_bytes = read(&manifest_path)?;
         let manifest: CheckpointManifest =
             serde_json::from_slice(&manifest_bytes).map_err(|source| CheckpointError::Manifest {

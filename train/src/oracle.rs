@@ -11,6 +11,7 @@ use hover_learner::{Checkpoint, PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
 use crate::baseline::PolicyObservation;
 use crate::log::{EpisodeSummary, ProgressLog};
+use crate::role::LEARNER_MANIFEST_FILE;
 use crate::{load_motions, save_phase, RunConfig, TrainError};
 
 /// What one oracle iteration reports.
@@ -49,9 +50,15 @@ const COLUMNS: [&str; 13] = [
     "Perf/total_fps",
 ];
 
-/// The oracle checkpoint an earlier run left in `dir` (its `oracle/`), to distil again.
+/// The oracle checkpoint an earlier run left in `dir`, to distil again: a `hover-train` run's `oracle/`,
+/// or an oracle checkpoint of a distributed run's store (`checkpoints/<id>/`, pulled or in place).
 pub fn load_oracle(dir: &Path) -> Result<PpoLearner, TrainError> {
-    Ok(PpoLearner::from_checkpoint(&Checkpoint::read_from_dir(dir)?)?)
+    let checkpoint = if dir.join(LEARNER_MANIFEST_FILE).is_file() {
+        Checkpoint::read_with_manifest(dir, LEARNER_MANIFEST_FILE)?
+    } else {
+        Checkpoint::read_from_dir(dir)?
+    };
+    Ok(PpoLearner::from_checkpoint(&checkpoint)?)
 }
 
 /// Trains the oracle for the configured iterations or minutes; writes `oracle_progress.csv`, its
@@ -217,4 +224,47 @@ fn collect(
         tracking_reward,
         term_sums,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use hover_learner::{PpoConfig, PpoDims};
+
+    use super::*;
+
+    fn tiny_oracle() -> PpoLearner {
+        let config = PpoConfig {
+            actor_hidden: vec![8],
+            critic_hidden: vec![8],
+            ..PpoConfig::default()
+        };
+        let dims = PpoDims {
+            observations: 5,
+            critic_observations: 6,
+            actions: 3,
+        };
+        PpoLearner::new(config, dims).unwrap()
+    }
+
+    #[test]
+    fn regression_an_oracle_checkpoint_of_a_distributed_runs_store_loads_for_distillation() {
+        let oracle = tiny_oracle();
+        let checkpoint = oracle.checkpoint().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        // A store checkpoint: the learner's manifest under its own name, beside the store's manifest.
+        std::fs::write(
+            dir.path().join(LEARNER_MANIFEST_FILE),
+            serde_json::to_vec(&checkpoint.manifest).unwrap(),
+        )
+        .unwrap();
+        std::fs::write(dir.path().join(crate::role::LEARNER_TENSORS_FILE), &checkpoint.tensors).unwrap();
+        std::fs::write(dir.path().join("manifest.json"), br#"{"id": "000020-oracle-00000988"}"#).unwrap();
+        let loaded = load_oracle(dir.path()).unwrap();
+        assert_eq!(loaded.checkpoint().unwrap(), checkpoint);
+
+        // A hover-train run's oracle/.
+        let run = tempfile::tempdir().unwrap();
+        checkpoint.write_to_dir(run.path()).unwrap();
+        assert_eq!(load_oracle(run.path()).unwrap().checkpoint().unwrap(), checkpoint);
+    }
 }

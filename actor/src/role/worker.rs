@@ -255,6 +255,7 @@ async fn follow_phases(
             auth,
             counters,
             epoch: state.epoch,
+            network: phase_network(phase.kind()),
             observations: phase.required_observations.clone(),
         };
         match phase_run.run(&learner, &mut run).await {
@@ -280,6 +281,8 @@ struct PhaseRun<'a> {
     auth: &'a AttachBearer,
     counters: &'a Arc<Mutex<Counters>>,
     epoch: u64,
+    /// The network this phase trains, which alone may act in it.
+    network: &'static str,
     observations: Vec<String>,
 }
 
@@ -294,9 +297,11 @@ impl PhaseRun<'_> {
     async fn run(&self, learner: &str, run: &mut watch::Receiver<(RunState, String)>) -> Result<(), ActorError> {
         let channel = transport::connect(learner, Some(&self.options.tls), transport::DEFAULT_CONNECT_TIMEOUT).await?;
         let mut client = transport::learner_client(channel, self.auth.clone(), self.options.limits);
-        let mut held = pull_policy(&mut client).await?;
+        let Some(mut held) = self.pull_phase_policy(&mut client, run).await? else {
+            return Ok(());
+        };
         let mut env_config = self.config.env.clone();
-        if held.network != "oracle" {
+        if self.network != "oracle" {
             // As `hover-train`'s distillation: the student acts around the default pose and its episodes
             // end on the distance of the keypoints it is commanded.
             env_config = env_config.for_student_policy();
@@ -346,7 +351,10 @@ impl PhaseRun<'_> {
                 };
                 self.on_ack(&mut window, &ack)?;
                 if ack.latest_policy_version != held.version {
-                    held = pull_policy(&mut client).await?;
+                    let Some(newer) = self.pull_phase_policy(&mut client, run).await? else {
+                        return Ok(());
+                    };
+                    held = newer;
                 }
                 if self.should_stop(run) {
                     return Ok(());
@@ -398,6 +406,27 @@ impl PhaseRun<'_> {
             if !returns.is_empty() {
                 c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
             }
+        }
+    }
+
+    /// The learner's newest policy of this phase's network, or `None` once the run moved on. Right after
+    /// a phase change the learner may still serve the previous phase's policy (the oracle, when
+    /// distillation starts): acting with it would fill the phase with the wrong policy's rollouts, and
+    /// the environment is built for this phase's network, not for whatever policy came first.
+    async fn pull_phase_policy(
+        &self,
+        client: &mut LearnerClient<AuthChannel>,
+        run: &mut watch::Receiver<(RunState, String)>,
+    ) -> Result<Option<HeldPolicy>, ActorError> {
+        loop {
+            let held = pull_policy(client).await?;
+            if held.network == self.network {
+                return Ok(Some(held));
+            }
+            if self.should_stop(run) {
+                return Ok(None);
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
         }
     }
 
@@ -470,6 +499,15 @@ async fn pull_policy(client: &mut LearnerClient<AuthChannel>) -> Result<HeldPoli
         network: done.header.network.clone(),
         policy: MlpPolicy::from_safetensors(&done.payload)?,
     })
+}
+
+/// The network a training phase trains: PPO the oracle, DAgger the student.
+fn phase_network(kind: PhaseKind) -> &'static str {
+    if kind == PhaseKind::DistillDagger {
+        "student"
+    } else {
+        "oracle"
+    }
 }
 
 /// The layout the policy reads: the teacher observation for the oracle, the student's otherwise.

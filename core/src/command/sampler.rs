@@ -35,6 +35,18 @@ pub enum MaskSamplerConfig {
     },
     /// Always the same named mode (a specialist's command space, or evaluation of one mode).
     Fixed { mode: NamedMode },
+    /// The paper's sampler for most episodes and named modes for the rest: with `named_probability` an
+    /// episode takes one of `modes` (by weight, every element of it on), otherwise the paper's mask. The
+    /// paper's sampler almost never draws a mask as sparse as one hand or the head alone, the modes a
+    /// headset or a joystick sends.
+    PaperWithModes {
+        #[serde(default = "half_probability")]
+        mode_probability: f64,
+        #[serde(default = "half_probability")]
+        keep_probability: f64,
+        named_probability: f64,
+        modes: Vec<WeightedMode>,
+    },
 }
 
 fn half_probability() -> f64 {
@@ -112,6 +124,12 @@ enum SamplerKind {
         cumulative_weights: Vec<f64>,
         keep_probability: Option<f64>,
     },
+    /// `named` with `named_probability`, else `paper`.
+    Mixed {
+        paper: Box<SamplerKind>,
+        named: Box<SamplerKind>,
+        named_probability: f64,
+    },
 }
 
 impl MaskSampler {
@@ -133,6 +151,19 @@ impl MaskSampler {
                 }],
                 None,
             )?,
+            MaskSamplerConfig::PaperWithModes {
+                mode_probability,
+                keep_probability,
+                named_probability,
+                modes,
+            } => {
+                check_positive_probability("mask.sampler.named_probability", *named_probability)?;
+                SamplerKind::Mixed {
+                    paper: Box::new(paper_kind(layout, *mode_probability, *keep_probability)?),
+                    named: Box::new(named_kind(layout, modes, None)?),
+                    named_probability: *named_probability,
+                }
+            }
         };
         Ok(MaskSampler {
             num_elements: layout.num_elements(),
@@ -174,8 +205,24 @@ impl MaskSampler {
     }
 
     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> (Option<NamedMode>, CommandMask) {
+        self.kind.draw(self.num_elements, rng)
+    }
+
+    /// One element, uniformly among those the sampler can turn on.
+    fn fallback<R: Rng + ?Sized>(&self, rng: &mut R) -> CommandMask {
+        let allowed = self.kind.allowed(self.num_elements);
         let mut mask = CommandMask::none(self.num_elements);
-        match &self.kind {
+        if !allowed.is_empty() {
+            mask.set(allowed[rng.random_range(0..allowed.len())], true);
+        }
+        mask
+    }
+}
+
+impl SamplerKind {
+    fn draw<R: Rng + ?Sized>(&self, num_elements: usize, rng: &mut R) -> (Option<NamedMode>, CommandMask) {
+        let mut mask = CommandMask::none(num_elements);
+        match self {
             SamplerKind::Paper {
                 groups,
                 mode_probability,
@@ -203,22 +250,33 @@ impl MaskSampler {
                 }
                 (Some(modes[pick]), mask)
             }
+            SamplerKind::Mixed {
+                paper,
+                named,
+                named_probability,
+            } => {
+                if rng.random_bool(*named_probability) {
+                    named.draw(num_elements, rng)
+                } else {
+                    paper.draw(num_elements, rng)
+                }
+            }
         }
     }
 
-    /// One element, uniformly among those the sampler can turn on.
-    fn fallback<R: Rng + ?Sized>(&self, rng: &mut R) -> CommandMask {
-        let allowed: Vec<usize> = match &self.kind {
+    /// The elements some draw can turn on.
+    fn allowed(&self, num_elements: usize) -> Vec<usize> {
+        match self {
             SamplerKind::Paper { groups, .. } => groups.iter().flatten().copied().collect(),
-            SamplerKind::Named { masks, .. } => (0..self.num_elements)
-                .filter(|&e| masks.iter().any(|m| m.get(e)))
-                .collect(),
-        };
-        let mut mask = CommandMask::none(self.num_elements);
-        if !allowed.is_empty() {
-            mask.set(allowed[rng.random_range(0..allowed.len())], true);
+            SamplerKind::Named { masks, .. } => (0..num_elements).filter(|&e| masks.iter().any(|m| m.get(e))).collect(),
+            SamplerKind::Mixed { paper, named, .. } => {
+                let mut allowed = paper.allowed(num_elements);
+                allowed.extend(named.allowed(num_elements));
+                allowed.sort_unstable();
+                allowed.dedup();
+                allowed
+            }
         }
-        mask
     }
 }
 

@@ -325,6 +325,60 @@ fn named_mode_sampler_picks_modes_by_weight_and_masks_equal_their_definitions() 
 }
 
 #[test]
+fn paper_with_modes_draws_a_named_mode_with_its_probability_and_else_the_papers_mask() {
+    let layout = h1_layout();
+    let named = 0.3;
+    let s = sampler(
+        MaskSamplerConfig::PaperWithModes {
+            mode_probability: 0.5,
+            keep_probability: 0.5,
+            named_probability: named,
+            modes: [NamedMode::LeftHand, NamedMode::Head]
+                .iter()
+                .map(|&mode| WeightedMode { mode, weight: 1.0 })
+                .collect(),
+        },
+        ModeSwitch::Never,
+    );
+    // An empty paper mask is redrawn from the mixture, so the named share is conditional on a
+    // non-empty draw: 0.3 / (0.3 + 0.7 · (1 − p_empty)).
+    let group_empty = |n: usize| 0.5 + 0.5 * 0.5f64.powi(n as i32);
+    let p_empty: f64 = [
+        (Half::Upper, ElementKind::Kinematic),
+        (Half::Upper, ElementKind::Joint),
+        (Half::Lower, ElementKind::Kinematic),
+        (Half::Lower, ElementKind::Joint),
+        (Half::Lower, ElementKind::Root),
+    ]
+    .iter()
+    .map(|&(h, k)| group_empty(layout.group(h, k).len()))
+    .product();
+    let p_named = named / (named + (1.0 - named) * (1.0 - p_empty));
+    let left_hand = NamedMode::LeftHand.mask(&layout).unwrap();
+    let head = NamedMode::Head.mask(&layout).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut left_hand_count, mut head_count) = (0, 0);
+    for _ in 0..EPISODES {
+        let (mode, mask) = s.sample_with_mode(&mut rng);
+        assert!(!mask.is_all_off());
+        match mode {
+            Some(NamedMode::LeftHand) => {
+                assert_eq!(mask, left_hand);
+                left_hand_count += 1;
+            }
+            Some(NamedMode::Head) => {
+                assert_eq!(mask, head);
+                head_count += 1;
+            }
+            Some(other) => panic!("{other:?} is not among the configured modes"),
+            None => {}
+        }
+    }
+    assert_frequency("left_hand", left_hand_count, EPISODES, p_named / 2.0);
+    assert_frequency("head", head_count, EPISODES, p_named / 2.0);
+}
+
+#[test]
 fn named_mode_sparsity_keeps_elements_with_the_configured_probability() {
     let layout = h1_layout();
     let modes = [NamedMode::OmniH2o, NamedMode::ExBody];

@@ -32,6 +32,27 @@ fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
     }
     coordinator.kill9();
 
+    // Regression: when distillation began, the learner still served the oracle's policy; the actor acted
+    // with it and built the oracle's environment (targets around the reference) for the whole phase, so
+    // the student learned from states it would never see and ended up ignoring its command.
+    let acting: Vec<(u64, String)> = actor
+        .events()
+        .iter()
+        .filter(|e| e.message() == "acting")
+        .map(|e| (e.u64("epoch").unwrap(), e.str("network").unwrap().to_string()))
+        .collect();
+    for network in ["oracle", "student"] {
+        assert!(
+            acting.iter().any(|(_, n)| n == network),
+            "no {network} phase acted: {acting:?}"
+        );
+    }
+    let distill_epoch = acting.iter().find(|(_, n)| n == "student").unwrap().0;
+    for (epoch, network) in &acting {
+        let expected = if *epoch == distill_epoch { "student" } else { "oracle" };
+        assert_eq!(network, expected, "epoch {epoch} acted with the {network}: {acting:?}");
+    }
+
     let (store, _) = CheckpointStore::open(run.run_dir().join("checkpoints"), Retention::default()).unwrap();
     let listing = store.list().unwrap();
     assert!(listing.damaged.is_empty(), "{:?}", listing.damaged);

@@ -29,6 +29,7 @@ use tokio::sync::{mpsc, watch};
 use tokio_stream::wrappers::TcpListenerStream;
 
 pub use assemble::{distillation_batch, rollout_batch};
+pub use phases::{LEARNER_MANIFEST_FILE, LEARNER_TENSORS_FILE};
 pub use service::{is_stale, LearnerService, Published, CREDIT};
 
 use crate::{RunConfig, TrainError};
