@@ -15,6 +15,11 @@ pub struct Schedule {
     pub distill_minutes: f64,
     /// Iterations between checkpoints (and one at the end of each phase).
     pub checkpoint_interval: u64,
+    /// In a distributed run's PPO phase, each actor rolls out one batch per policy version and waits
+    /// for the next version (on-policy, as one process; nothing is simulated for a version the learner
+    /// will drop). Off: actors run ahead, and chunks older than the learner's `--max-policy-lag` are
+    /// dropped and counted. DAgger is always asynchronous: its labels are recomputed on arrival.
+    pub synchronous_ppo: bool,
 }
 
 impl Default for Schedule {
@@ -26,6 +31,7 @@ impl Default for Schedule {
             distill_iterations: 500,
             distill_minutes: 15.0,
             checkpoint_interval: 50,
+            synchronous_ppo: true,
         }
     }
 }

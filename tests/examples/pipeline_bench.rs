@@ -1,61 +1,219 @@
-//! End-to-end environment steps/s of a local run (coordinator, learner, actors as processes on
-//! loopback) against the raw environment steps/s of the same actors in the same run (time inside
-//! `VecEnv::step` only), with 1 and 2 actor processes. The pipeline's cost is 1 − pipeline / raw.
+//! What the distributed pipeline costs in learning: the same run config for the same wall-clock minutes
+//! of oracle PPO through `hover-train` (one process) and through a local run (coordinator, learner and
+//! actors as processes on loopback) with 1 and 2 actors. Prints per pipeline the iterations, the env
+//! steps the learner used, the env steps the actors produced, the stale (dropped) fraction, and a quick
+//! evaluation of the final oracle on the training clips (every clip from its start, mean action), with
+//! each figure's ratio to `hover-train`'s measured in the same run.
 //!
-//! `cargo build --release -p hover-coordinator -p hover-train -p hover-actor --bins &&
-//!  cargo run --release -p hover-tests --example pipeline_bench`
+//! ```sh
+//! cargo build --release -p hover-coordinator -p hover-train -p hover-actor --bins &&
+//!   cargo run --release -p hover-tests --example pipeline_bench -- --minutes 5
+//! ```
 
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
+use hover_actor::eval::{evaluate, EvalConfig};
+use hover_actor::role::RolloutConfig;
+use hover_core::policy::MlpPolicy;
+use hover_core::robot::RobotModel;
 use hover_proto::Role;
-use hover_tests::{status, wait_for, LocalRun, TINY_CONFIG};
+use hover_tests::{binary, phase_name, status, LocalRun};
 
-fn measure(actors: usize, seconds: u64) -> (f64, f64) {
-    let config = TINY_CONFIG
-        .replace("num_envs = 2", "num_envs = 16")
-        .replace("steps_per_env = 4", "steps_per_env = 24")
-        .replace("oracle_iterations = 3", "oracle_iterations = 100000")
-        .replace("oracle_minutes = 10.0", "oracle_minutes = 60.0");
-    let run = LocalRun::new(&config);
+struct Outcome {
+    pipeline: String,
+    iterations: usize,
+    used_steps: u64,
+    produced_steps: u64,
+    stale_chunks: u64,
+    survival: f64,
+    mpjpe_mm: f64,
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let (mut minutes, mut config_path) = (5.0, PathBuf::from("configs/quickstart.toml"));
+    while let Some(flag) = args.next() {
+        let value = args.next().unwrap_or_else(|| panic!("{flag} needs a value"));
+        match flag.as_str() {
+            "--minutes" => minutes = value.parse().expect("--minutes: a number"),
+            "--config" => config_path = value.into(),
+            other => panic!("unknown flag {other} (expected --minutes M, --config FILE)"),
+        }
+    }
+    let text = oracle_only(&config_path, minutes);
+    let config = RolloutConfig::from_toml(&text).expect("the run config");
+    let batch = (config.env.num_envs * config.schedule.steps_per_env) as u64;
+    let scratch = tempfile::tempdir().expect("a scratch directory");
+
+    let mut outcomes = vec![through_hover_train(&text, scratch.path(), batch, &config)];
+    for actors in [1, 2] {
+        outcomes.push(through_local_run(&text, actors, batch, &config));
+    }
+
+    let base = &outcomes[0];
+    println!(
+        "\n{minutes} minutes of oracle PPO, {} environments × {} steps per update\n",
+        config.env.num_envs, config.schedule.steps_per_env
+    );
+    println!("| pipeline | iterations | ÷ hover-train | env steps used | env steps produced | stale | survival | E_mpjpe (mm) |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for o in &outcomes {
+        let stale = if o.produced_steps == 0 {
+            0.0
+        } else {
+            1.0 - o.used_steps as f64 / o.produced_steps as f64
+        };
+        println!(
+            "| {} | {} | {:.2} | {} | {} | {:.1} % ({} chunks) | {:.1} % | {:.1} |",
+            o.pipeline,
+            o.iterations,
+            o.iterations as f64 / base.iterations.max(1) as f64,
+            o.used_steps,
+            o.produced_steps,
+            100.0 * stale.max(0.0),
+            o.stale_chunks,
+            100.0 * o.survival,
+            o.mpjpe_mm
+        );
+    }
+}
+
+/// The config at `path` with an oracle phase of `minutes` (and no iteration cap before it).
+fn oracle_only(path: &Path, minutes: f64) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let schedule = table
+        .entry("schedule")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .expect("[schedule] is a table");
+    schedule.insert("oracle_minutes".into(), minutes.into());
+    schedule.insert("oracle_iterations".into(), 1_000_000.into());
+    toml::to_string(&table).expect("the config serialises")
+}
+
+fn through_hover_train(text: &str, scratch: &Path, batch: u64, config: &RolloutConfig) -> Outcome {
+    let config_file = scratch.join("run.toml");
+    std::fs::write(&config_file, text).expect("writing the config");
+    let out = scratch.join("hover-train");
+    println!("hover-train ...");
+    let status = Command::new(binary("hover-train"))
+        .arg("--config")
+        .arg(&config_file)
+        .args(["--phases", "oracle", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("hover-train starts");
+    assert!(status.success(), "hover-train failed: {status}");
+    let iterations = curve_rows(&out.join("oracle_progress.csv"));
+    let (survival, mpjpe_mm) = quick_evaluation(&out.join("oracle/policy.safetensors"), config);
+    Outcome {
+        pipeline: "hover-train".into(),
+        iterations,
+        used_steps: iterations as u64 * batch,
+        produced_steps: iterations as u64 * batch,
+        stale_chunks: 0,
+        survival,
+        mpjpe_mm,
+    }
+}
+
+fn through_local_run(text: &str, actors: usize, batch: u64, config: &RolloutConfig) -> Outcome {
+    println!("local run, {actors} actor(s) ...");
+    let run = LocalRun::new(text);
     let _coordinator = run.coordinator();
     let _learner = run.learner();
     let _actors: Vec<_> = (0..actors).map(|i| run.actor(i)).collect();
     let address = run.address();
-    wait_for(&address, Duration::from_secs(120), |s| {
-        s.participants
-            .iter()
-            .filter(|p| p.role() == Role::Actor && p.stats.as_ref().is_some_and(|st| st.env_steps > 0))
-            .count()
-            == actors
-    })
-    .unwrap_or_else(|| panic!("actors did not start{}", run.logs_text()));
-    let started = Instant::now();
-    while started.elapsed() < Duration::from_secs(seconds) {
+    let limit = Instant::now() + Duration::from_secs(3600);
+    let mut produced = 0;
+    // Until the run leaves the oracle phase; the actors' counts as last seen in it.
+    loop {
+        assert!(
+            Instant::now() < limit,
+            "the oracle phase did not end{}",
+            run.logs_text()
+        );
         std::thread::sleep(Duration::from_millis(500));
+        let Some(reply) = status(&address) else { continue };
+        if phase_name(&reply) != "oracle" && !phase_name(&reply).is_empty() {
+            break;
+        }
+        produced = reply
+            .participants
+            .iter()
+            .filter(|p| p.role() == Role::Actor)
+            .filter_map(|p| p.stats.as_ref())
+            .map(|s| s.env_steps)
+            .sum();
     }
-    let reply = status(&address).expect("status");
-    let actor_stats: Vec<_> = reply
-        .participants
-        .iter()
-        .filter(|p| p.role() == Role::Actor)
-        .filter_map(|p| p.stats.clone())
-        .collect();
-    let pipeline: f64 = actor_stats.iter().map(|s| s.steps_per_second).sum();
-    let raw: f64 = actor_stats
-        .iter()
-        .map(|s| s.gauges.get("raw_env_steps_per_second").copied().unwrap_or(0.0))
-        .sum();
-    (pipeline, raw)
+    let curve = run.dir.path().join("learner/oracle_progress.csv");
+    let iterations = curve_rows(&curve);
+    let stale_chunks = last_value(&curve, "Perf/stale_chunks") as u64;
+    let policy = newest_oracle_policy(&run.run_dir().join("checkpoints"));
+    let (survival, mpjpe_mm) = quick_evaluation(&policy, config);
+    Outcome {
+        pipeline: format!("local, {actors} actor{}", if actors == 1 { "" } else { "s" }),
+        iterations,
+        used_steps: iterations as u64 * batch,
+        produced_steps: produced,
+        stale_chunks,
+        survival,
+        mpjpe_mm,
+    }
 }
 
-fn main() {
-    let seconds = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20);
-    println!("actors | pipeline env steps/s | raw env steps/s | pipeline / raw");
-    for actors in [1, 2] {
-        let (pipeline, raw) = measure(actors, seconds);
-        println!(
-            "{actors:>6} | {pipeline:>20.0} | {raw:>15.0} | {:>14.3}",
-            pipeline / raw.max(1e-9)
-        );
-    }
+fn curve_rows(csv: &Path) -> usize {
+    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    text.lines().count().saturating_sub(1)
+}
+
+fn last_value(csv: &Path, column: &str) -> f64 {
+    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let index = header
+        .iter()
+        .position(|c| *c == column)
+        .unwrap_or_else(|| panic!("no {column} in {}", csv.display()));
+    lines
+        .last()
+        .and_then(|line| line.split(',').nth(index))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// The policy of the store's oracle checkpoint of the highest iteration.
+fn newest_oracle_policy(store: &Path) -> PathBuf {
+    let mut oracles: Vec<PathBuf> = std::fs::read_dir(store)
+        .unwrap_or_else(|e| panic!("{}: {e}", store.display()))
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|path| {
+            path.file_name()
+                .is_some_and(|n| n.to_string_lossy().contains("-oracle-"))
+        })
+        .collect();
+    oracles.sort();
+    oracles.pop().expect("an oracle checkpoint").join("policy.safetensors")
+}
+
+/// Survival and E_mpjpe of the oracle at `policy` over the training clips.
+fn quick_evaluation(policy: &Path, config: &RolloutConfig) -> (f64, f64) {
+    let bytes = std::fs::read(policy).unwrap_or_else(|e| panic!("{}: {e}", policy.display()));
+    let policy = MlpPolicy::from_safetensors(&bytes).expect("the oracle's policy");
+    let model = RobotModel::h1();
+    let motions = config.motions.load(&model).expect("the run's motions");
+    let eval = EvalConfig {
+        env: config.env.clone(),
+        seeds: vec![0],
+        randomize: false,
+        switches: Vec::new(),
+        ..EvalConfig::default()
+    };
+    let results = evaluate("oracle", &policy, &model, motions, &eval).expect("the evaluation");
+    let all = &results.modes[0].summary.mean.all;
+    (all.survival, all.mpjpe_mm)
 }

@@ -15,8 +15,8 @@ use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::reassemble;
 use hover_proto::transport::{self, AuthChannel, ClientTls};
 use hover_proto::{
-    GetPolicyRequest, HeartbeatRequest, ParticipantStats, PhaseKind, PolicyChunk, RegisterRequest, Role,
-    RunConfigRequest, RunState, RunStatus, TrajectoryAck, TrajectoryChunk,
+    GetPolicyRequest, HeartbeatRequest, ParticipantStats, PhaseKind, PolicyAnnouncement, PolicyChunk, RegisterRequest,
+    Role, RunConfigRequest, RunState, RunStatus, TrajectoryAck, TrajectoryChunk, WatchPolicyRequest,
 };
 use tokio::sync::{mpsc, watch};
 use tokio_stream::wrappers::ReceiverStream;
@@ -127,9 +127,14 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         .into_inner()
         .run_config_toml;
     let mut config = RolloutConfig::from_toml(&config_text)?;
+    // The learner updates on the run config's `env.num_envs` environments' worth of steps.
+    let batch_envs = config.env.num_envs;
     if let Some(n) = options.num_envs {
         config.env.num_envs = n;
     }
+    // Synchronous PPO: enough rollouts per policy version to fill the learner's batch alone, so an
+    // actor with fewer environments never leaves the learner waiting.
+    let rollouts_per_version = batch_envs.div_ceil(config.env.num_envs.max(1)).max(1);
     let model = RobotModel::h1();
     let reply = coordinator
         .register(RegisterRequest {
@@ -160,7 +165,18 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         counters.clone(),
         run_tx,
     ));
-    let result = follow_phases(options, &id, &model, &config, &auth, &coordinator, run_rx, &counters).await;
+    let result = follow_phases(
+        options,
+        &id,
+        &model,
+        &config,
+        rollouts_per_version,
+        &auth,
+        &coordinator,
+        run_rx,
+        &counters,
+    )
+    .await;
     heartbeat.abort();
     result
 }
@@ -215,6 +231,7 @@ async fn follow_phases(
     id: &str,
     model: &RobotModel,
     config: &RolloutConfig,
+    rollouts_per_version: usize,
     auth: &AttachBearer,
     coordinator: &CoordinatorClient<AuthChannel>,
     mut run: watch::Receiver<(RunState, String)>,
@@ -256,6 +273,7 @@ async fn follow_phases(
             counters,
             epoch: state.epoch,
             network: phase_network(phase.kind()),
+            rollouts_per_version,
             observations: phase.required_observations.clone(),
         };
         match phase_run.run(&learner, &mut run).await {
@@ -283,6 +301,8 @@ struct PhaseRun<'a> {
     epoch: u64,
     /// The network this phase trains, which alone may act in it.
     network: &'static str,
+    /// With synchronous PPO: rollouts an actor sends per policy version.
+    rollouts_per_version: usize,
     observations: Vec<String>,
 }
 
@@ -341,6 +361,19 @@ impl PhaseRun<'_> {
             .into_inner();
         let mut window = CreditWindow::new(INITIAL_CREDIT);
         let steps = self.config.schedule.steps_per_env;
+        // Synchronous PPO: one rollout per policy version, announced by the learner.
+        let mut announcements = if self.network == "oracle" && self.config.schedule.synchronous_ppo {
+            Some(
+                client
+                    .watch_policy(WatchPolicyRequest {})
+                    .await
+                    .map_err(rpc("WatchPolicy"))?
+                    .into_inner(),
+            )
+        } else {
+            None
+        };
+        let mut rollouts_of_version = 0;
         loop {
             if self.should_stop(run) {
                 return Ok(());
@@ -350,11 +383,12 @@ impl PhaseRun<'_> {
                     return Ok(());
                 };
                 self.on_ack(&mut window, &ack)?;
-                if ack.latest_policy_version != held.version {
+                if ack.latest_policy_version > held.version {
                     let Some(newer) = self.pull_phase_policy(&mut client, run).await? else {
                         return Ok(());
                     };
                     held = newer;
+                    rollouts_of_version = 0;
                 }
                 if self.should_stop(run) {
                     return Ok(());
@@ -405,6 +439,49 @@ impl PhaseRun<'_> {
             c.curricula = Some((self.epoch, held.network.clone(), env.curricula_state()));
             if !returns.is_empty() {
                 c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+            }
+            drop(c);
+            rollouts_of_version += 1;
+            if let Some(announcements) = announcements
+                .as_mut()
+                .filter(|_| rollouts_of_version >= self.rollouts_per_version)
+            {
+                rollouts_of_version = 0;
+                if !self.wait_for_newer_version(announcements, held.version, run).await? {
+                    return Ok(());
+                }
+                let Some(newer) = self.pull_phase_policy(&mut client, run).await? else {
+                    return Ok(());
+                };
+                held = newer;
+            }
+        }
+    }
+
+    /// Waits until the learner announces a policy of this phase's network newer than `version`: true,
+    /// or false once the run moved on.
+    async fn wait_for_newer_version(
+        &self,
+        announcements: &mut tonic::Streaming<PolicyAnnouncement>,
+        version: u64,
+        run: &mut watch::Receiver<(RunState, String)>,
+    ) -> Result<bool, ActorError> {
+        loop {
+            if self.should_stop(run) {
+                return Ok(false);
+            }
+            tokio::select! {
+                announcement = announcements.next() => match announcement {
+                    Some(Ok(a)) if a.version > version && a.network == self.network => return Ok(true),
+                    Some(Ok(_)) => {}
+                    Some(Err(status)) => return Err(rpc("WatchPolicy")(status)),
+                    None => return Err(ActorError::Protocol("the learner closed the policy announcements".into())),
+                },
+                changed = run.changed() => {
+                    if changed.is_err() {
+                        return Err(ActorError::Protocol("lost the coordinator".into()));
+                    }
+                }
             }
         }
     }

@@ -14,5 +14,6 @@ mod interop_tensorboard;
 mod learner_kill_resumes;
 mod local_run_keeps_the_token_off_argv;
 mod roles_in_network_namespaces;
+mod synchronous_ppo_drops_no_rollout;
 mod tls_end_to_end_run;
 mod tls_is_required_when_on;
