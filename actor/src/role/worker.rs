@@ -429,18 +429,19 @@ impl PhaseRun<'_> {
                 .iter()
                 .flat_map(|s| s.finished.iter().map(|(_, e)| e.episode_return))
                 .collect();
-            let mut c = self.counters.lock().expect("counters lock");
-            let samples = (steps * env.num_envs()) as u64;
-            c.env_steps += samples;
-            c.phase_env_steps += samples;
-            c.env_seconds += env_seconds;
-            c.loop_seconds += started.elapsed().as_secs_f64();
-            c.policy_version = held.version;
-            c.curricula = Some((self.epoch, held.network.clone(), env.curricula_state()));
-            if !returns.is_empty() {
-                c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+            {
+                let mut c = self.counters.lock().expect("counters lock");
+                let samples = (steps * env.num_envs()) as u64;
+                c.env_steps += samples;
+                c.phase_env_steps += samples;
+                c.env_seconds += env_seconds;
+                c.loop_seconds += started.elapsed().as_secs_f64();
+                c.policy_version = held.version;
+                c.curricula = Some((self.epoch, held.network.clone(), env.curricula_state()));
+                if !returns.is_empty() {
+                    c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
+                }
             }
-            drop(c);
             rollouts_of_version += 1;
             if let Some(announcements) = announcements
                 .as_mut()

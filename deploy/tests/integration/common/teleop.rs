@@ -71,7 +71,7 @@ pub fn serve_on_loopback_with(
                     .await
             }
         };
-        let summary = result.as_ref().map(|r| r.get_ref().clone()).unwrap_or_default();
+        let summary = result.as_ref().map(|r| *r.get_ref()).unwrap_or_default();
         let _ = result_tx.send(result.map(|r| r.into_inner()));
         summary
     });
