@@ -16,6 +16,7 @@ pub mod randomization;
 pub mod reward;
 pub mod robot;
 pub mod schedule;
+pub mod skipped_tests;
 pub mod state;
 pub mod termination;
 pub mod validation;

@@ -12,7 +12,10 @@ fn reference() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir.to_path_buf())
     } else {
-        eprintln!("skipped: no reference motions at {}", dir.display());
+        hover_core::skipped_tests::report_skip(
+            "reference_motions",
+            &format!("no reference motions at {}", dir.display()),
+        );
         None
     }
 }

@@ -21,7 +21,7 @@ impl Python {
                 std::env::var_os("CI").is_none(),
                 "{message} (CI runs every interop test)"
             );
-            eprintln!("skipped: {message}");
+            hover_core::skipped_tests::report_skip(test, &message);
             None
         };
         let Some(packages) = std::env::var_os("HOVER_INTEROP_PYTHONPATH") else {

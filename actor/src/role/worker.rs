@@ -419,6 +419,10 @@ impl PhaseRun<'_> {
                     self.on_ack(&mut window, &ack)?;
                 }
                 chunk.sequence = window.next_to_send().expect("window has room");
+                // The chunks were sized to fit; one that does not is a bug to name here, not a transport
+                // error at the learner.
+                hover_proto::limits::ensure_fits("TrajectoryChunk", &chunk, &self.options.limits)
+                    .map_err(|status| ActorError::Protocol(status.message().to_string()))?;
                 if chunk_tx.send(chunk).await.is_err() {
                     return Err(ActorError::Protocol("the learner closed the trajectory stream".into()));
                 }

@@ -37,7 +37,10 @@ fn no_dependency_of_hover_deploy_is_tch_or_torch_sys() {
 fn the_binary_loads_no_libtorch_library() {
     let binary = env!("CARGO_BIN_EXE_hover-deploy");
     let Ok(output) = Command::new("ldd").arg(binary).output() else {
-        eprintln!("skipping: ldd is not available to list the binary's dynamic dependencies");
+        hover_core::skipped_tests::report_skip(
+            "the_binary_loads_no_libtorch_library",
+            "ldd is not available to list the binary's dynamic dependencies",
+        );
         return;
     };
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));

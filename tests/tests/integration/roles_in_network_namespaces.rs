@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
+use hover_core::skipped_tests::report_skip;
 use hover_proto::RunStatus;
 use hover_tests::{binary, logs_text, run_status, wait_for, Process, TINY_CONFIG, TOKEN};
 
@@ -130,8 +131,9 @@ fn strings(args: &[&str]) -> Vec<String> {
 #[test]
 fn tiny_run_completes_with_each_role_on_its_own_host() {
     if let Some(reason) = unavailable() {
-        eprintln!(
-            "skipped: this test puts each role in its own network namespace and needs root and `ip netns`: {reason}"
+        report_skip(
+            "roles_in_network_namespaces",
+            &format!("each role in its own network namespace needs root and `ip netns`: {reason}"),
         );
         return;
     }
@@ -141,8 +143,9 @@ fn tiny_run_completes_with_each_role_on_its_own_host() {
     let hosts = match make_hosts(&tag, (pid % 250) as u8) {
         Ok(hosts) => hosts,
         Err(reason) => {
-            eprintln!(
-                "skipped: this test puts each role in its own network namespace and could not set them up: {reason}"
+            report_skip(
+                "roles_in_network_namespaces",
+                &format!("could not set up a network namespace per role: {reason}"),
             );
             return;
         }

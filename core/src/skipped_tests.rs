@@ -1,0 +1,27 @@
+//! Tests that cannot run where they are (no root for network namespaces, no reference mocap beside
+//! the clone, no `ldd`) say so instead of passing in silence: each skip is printed on stderr and
+//! appended to the file `HOVER_SKIPPED_TESTS` names, which `scripts/test.sh` counts and lists at the end.
+
+use std::io::Write;
+
+/// The environment variable naming the file skips are appended to.
+pub const SKIPPED_TESTS_ENV: &str = "HOVER_SKIPPED_TESTS";
+
+/// Reports that `test` is skipped because of `reason`.
+pub fn report_skip(test: &str, reason: &str) {
+    eprintln!("skipped: {test}: {reason}");
+    let Some(path) = std::env::var_os(SKIPPED_TESTS_ENV) else {
+        return;
+    };
+    let appended = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut file| writeln!(file, "{test}: {reason}"));
+    if let Err(error) = appended {
+        eprintln!(
+            "could not record the skip in {}: {error}",
+            std::path::Path::new(&path).display()
+        );
+    }
+}
