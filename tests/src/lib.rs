@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use hover_proto::auth::AttachBearer;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transport::{self, ClientTls};
-use hover_proto::{RunStatus, StatusReply, StatusRequest};
+use hover_proto::{CheckpointMeta, ListCheckpointsRequest, RunStatus, StatusReply, StatusRequest};
 
 pub const TOKEN: &str = "test-token";
 
@@ -375,6 +375,28 @@ pub fn status_with(address: &str, tls: &ClientTls) -> Option<StatusReply> {
         let mut client =
             transport::coordinator_client(channel, AttachBearer::new(TOKEN).ok()?, MessageLimits::default());
         client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
+    })
+}
+
+/// The checkpoints the coordinator lists. Tests ask the running coordinator rather than open its store:
+/// opening a store runs its crash recovery, which must never race a live coordinator's writes.
+pub fn list_checkpoints(address: &str) -> Vec<CheckpointMeta> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("a runtime");
+    runtime.block_on(async {
+        let channel = transport::connect(address, None, Duration::from_secs(5))
+            .await
+            .expect("the coordinator is reachable");
+        let mut client =
+            transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), MessageLimits::default());
+        client
+            .list_checkpoints(ListCheckpointsRequest::default())
+            .await
+            .expect("ListCheckpoints")
+            .into_inner()
+            .checkpoints
     })
 }
 

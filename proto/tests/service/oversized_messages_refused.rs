@@ -42,7 +42,9 @@ async fn request_over_the_client_limit_is_not_sent() {
     );
 
     // tonic's own encoder refuses it too, though only as an HTTP/2 stream reset.
-    assert!(client.register(request).await.is_err());
+    let status = client.register(request).await.unwrap_err();
+    assert_eq!(status.code(), Code::Internal, "{status}");
+    assert!(status.message().contains("h2 protocol error"), "{status}");
 }
 
 #[tokio::test]

@@ -53,7 +53,11 @@ async fn call_succeeds_with_the_servers_ca() {
 async fn call_fails_with_another_ca() {
     let address = serve_tls(&self_signed()).await;
     let stranger = self_signed();
-    assert!(status_over_tls(address, &client_tls(&stranger.cert_pem)).await.is_err());
+    let error = status_over_tls(address, &client_tls(&stranger.cert_pem))
+        .await
+        .unwrap_err();
+    assert!(error.contains("invalid peer certificate"), "{error}");
+    assert!(error.contains("--tls-ca"), "the error says what to pass: {error}");
 }
 
 #[tokio::test]
@@ -61,12 +65,18 @@ async fn plaintext_call_to_a_tls_server_fails() {
     let address = serve_tls(&self_signed()).await;
     let channel = transport::connect(&format!("http://{address}"), None, Duration::from_secs(5)).await;
     let outcome = match channel {
-        Err(_) => Err(()),
+        Err(error) => Err(error.to_string()),
         Ok(channel) => {
             let mut client =
                 transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), MessageLimits::default());
-            client.status(StatusRequest {}).await.map(|_| ()).map_err(|_| ())
+            client
+                .status(StatusRequest {})
+                .await
+                .map(|_| ())
+                .map_err(|status| status.to_string())
         }
     };
-    assert!(outcome.is_err());
+    // Refused by the transport (the TLS server closes the plaintext connection), not by a handler.
+    let error = outcome.unwrap_err();
+    assert!(error.contains("transport error"), "{error}");
 }

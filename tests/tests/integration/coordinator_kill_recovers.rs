@@ -33,7 +33,10 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     let recovered = recovered.unwrap_or_else(|| panic!("participants did not reconnect{logs}"));
     let run_after = recovered.run.clone().unwrap();
     assert_eq!(run_after.run_id, run_before.run_id, "the same run");
-    assert!(run_after.epoch >= run_before.epoch);
+    // The recovered epoch is the one on disk: the same while the oracle phase goes on, one more if the
+    // phase ended in the meantime.
+    let moved_on = phase_name(&recovered) != "oracle";
+    assert_eq!(run_after.epoch, run_before.epoch + u64::from(moved_on), "{logs}");
     let events = restarted.events();
     let recovered_event = find_event(&events, "recovered run").unwrap_or_else(|| panic!("no recovery logged{logs}"));
     assert_eq!(recovered_event.str("run"), Some(run_before.run_id.as_str()), "{logs}");

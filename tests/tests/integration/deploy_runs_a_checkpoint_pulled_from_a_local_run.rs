@@ -6,9 +6,8 @@
 use std::process::Command;
 use std::time::Duration;
 
-use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use hover_proto::RunStatus;
-use hover_tests::{binary, run_status, wait_for, LocalRun, TINY_CONFIG, TOKEN};
+use hover_tests::{binary, list_checkpoints, run_status, wait_for, LocalRun, TINY_CONFIG, TOKEN};
 
 #[test]
 fn student_of_a_local_run_is_pulled_exported_and_run() {
@@ -25,11 +24,7 @@ fn student_of_a_local_run_is_pulled_exported_and_run() {
         Some(RunStatus::Completed),
         "the run did not complete{logs}"
     );
-    let (store, _) = CheckpointStore::open(run.run_dir().join("checkpoints"), Retention::default()).unwrap();
-    let student = store
-        .list()
-        .unwrap()
-        .checkpoints
+    let student = list_checkpoints(&run.address())
         .into_iter()
         .find(|m| m.phase == "distill" && m.phase_end)
         .expect("a phase-end distill checkpoint");

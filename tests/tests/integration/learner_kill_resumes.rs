@@ -4,10 +4,9 @@
 
 use std::time::Duration;
 
-use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use hover_proto::RunStatus;
 use hover_tests::logs::find as find_event;
-use hover_tests::{iteration, longer_config, phase_name, run_status, wait_for, LocalRun};
+use hover_tests::{iteration, list_checkpoints, longer_config, phase_name, run_status, wait_for, LocalRun};
 
 const ORACLE_ITERATIONS: u64 = 40;
 
@@ -25,11 +24,7 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
     reached.unwrap_or_else(|| panic!("the oracle phase did not reach iteration 3{}", run.logs_text()));
     learner.kill9();
 
-    let (store, _) = CheckpointStore::open(run.run_dir().join("checkpoints"), Retention::default()).unwrap();
-    let newest = store
-        .list()
-        .unwrap()
-        .checkpoints
+    let newest = list_checkpoints(&address)
         .iter()
         .filter(|m| m.phase == "oracle")
         .map(|m| m.iteration)
@@ -53,24 +48,31 @@ fn killed_learner_resumes_from_its_last_checkpoint() {
         "resumed from iteration {newest}{logs}"
     );
 
-    // The curve: iterations 1.. up to the kill, then again from the checkpoint's iteration + 1, never
-    // from 1.
+    // The curve: the killed learner's rows 1..=k (k ≥ the checkpoint's iteration), then the restarted
+    // learner's rows from the checkpoint's iteration + 1 to the end, never again from 1.
     let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
     let iterations: Vec<u64> = csv
         .lines()
         .skip(1)
         .map(|line| line.split(',').next().unwrap().parse::<f64>().unwrap() as u64)
         .collect();
-    assert_eq!(iterations.iter().filter(|&&i| i == 1).count(), 1, "{csv}");
-    let restart = iterations.windows(2).position(|w| w[1] <= w[0]);
-    if let Some(at) = restart {
-        assert_eq!(
-            iterations[at + 1],
-            newest + 1,
-            "the curve continues from the checkpoint: {csv}"
-        );
-    }
-    assert_eq!(*iterations.last().unwrap(), ORACLE_ITERATIONS, "{csv}");
+    let resumed_rows = (ORACLE_ITERATIONS - newest) as usize;
+    assert!(iterations.len() >= resumed_rows, "{csv}");
+    let (killed, resumed) = iterations.split_at(iterations.len() - resumed_rows);
+    assert_eq!(
+        resumed,
+        (newest + 1..=ORACLE_ITERATIONS).collect::<Vec<_>>(),
+        "the restarted learner continues from the checkpoint: {csv}"
+    );
+    assert_eq!(
+        killed,
+        (1..=killed.len() as u64).collect::<Vec<_>>(),
+        "the killed learner's rows: {csv}"
+    );
+    assert!(
+        killed.len() as u64 >= newest,
+        "the checkpoint came before the kill: {csv}"
+    );
     // The TensorBoard curve goes on in a second event file beside the first (TensorBoard reads the
     // directory as one run); the killed learner's file holds what it had flushed.
     let events = std::fs::read_dir(run.dir.path().join("learner/tb/oracle"))
