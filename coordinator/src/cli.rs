@@ -100,7 +100,7 @@ pub struct RunArgs {
     /// Actor processes.
     #[arg(long, default_value_t = 1)]
     pub actors: usize,
-    /// Environments per actor (default: the config's `env.num_envs`).
+    /// Environments per actor (default: the config's `env.num_envs` shared among the actors).
     #[arg(long)]
     pub num_envs: Option<usize>,
     /// TLS on every connection: a self-signed certificate for 127.0.0.1 is written to the run

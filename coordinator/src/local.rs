@@ -189,7 +189,9 @@ fn role(name: &str, program: &Path, mut args: Vec<String>, token: &str, logs: &P
 pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
     // The coordinator would refuse a bad config or override at every restart; say so once, before any
     // child starts.
-    hover_coordinator::runtime::serve::resolve_run_config(Some(&args.config), &args.run_dir, &args.overrides)?;
+    let resolved =
+        hover_coordinator::runtime::serve::resolve_run_config(Some(&args.config), &args.run_dir, &args.overrides)?;
+    let split = environments_per_actor(&resolved.text, args.actors, args.num_envs)?;
     let hover = std::env::current_exe()?;
     let learner_bin = sibling("hover-learner")?;
     let actor_bin = sibling("hover-actor")?;
@@ -273,7 +275,7 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
             format!("local-actor-{index}"),
         ];
         actor_args.extend(trust_tls.iter().cloned());
-        if let Some(n) = args.num_envs {
+        if let Some(n) = split.get(index) {
             actor_args.extend([s("--num-envs"), n.to_string()]);
         }
         workers.push(role(
@@ -315,8 +317,77 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
     coordinator.stop(Duration::from_secs(5));
     if STOP.load(Ordering::SeqCst) {
         tracing::info!(run_dir = %args.run_dir.display(), "stopped; the run can continue from its directory");
+    } else if result.is_ok() {
+        print!("{}", outcome(&args.run_dir));
     }
     result
+}
+
+/// `--num-envs` of each actor: the given count for every actor, or else the run config's `env.num_envs`
+/// shared among them (the learner updates on that many environments' steps, so with synchronous PPO
+/// every actor's rollout of a version goes into that version's update). Empty: each actor takes the
+/// config's count.
+fn environments_per_actor(config_text: &str, actors: usize, num_envs: Option<usize>) -> Result<Vec<usize>> {
+    if let Some(n) = num_envs {
+        return Ok(vec![n; actors]);
+    }
+    if actors <= 1 {
+        return Ok(Vec::new());
+    }
+    let config = hover_actor::role::RolloutConfig::from_toml(config_text).context("the run config")?;
+    let total = config.env.num_envs;
+    if total < actors {
+        bail!("{actors} actors cannot share the config's {total} environments: give each --num-envs");
+    }
+    Ok((0..actors)
+        .map(|i| total / actors + usize::from(i < total % actors))
+        .collect())
+}
+
+/// What a completed run was for: its evaluation per mode, and the commands that open the report, the
+/// curves and the deployable student.
+fn outcome(run_dir: &Path) -> String {
+    let evaluation = run_dir.join("evaluation.json");
+    let mut text = String::new();
+    match hover_coordinator::evaluation::read_eval_file(&evaluation) {
+        Ok(file) => {
+            text += &format!(
+                "\nevaluation of {} on {} clips:\n",
+                file.policy,
+                file.results.clips.len()
+            );
+            text += "  mode         survival   E_mpjpe   E_g-mpjpe\n";
+            for mode in &file.results.modes {
+                let all = &mode.summary.mean.all;
+                text += &format!(
+                    "  {:<12} {:>6.1} %  {:>6.1} mm  {:>6.1} mm\n",
+                    mode.mode,
+                    100.0 * all.survival,
+                    all.mpjpe_mm,
+                    all.g_mpjpe_mm
+                );
+            }
+        }
+        Err(error) => text += &format!("\nno evaluation to show: {error}\n"),
+    }
+    let dir = run_dir.display();
+    text += &format!(
+        "\nthe report:   hover report {dir}/evaluation.json --out {dir}/report\nthe curves:   tensorboard --logdir {dir}/learner/tb\n"
+    );
+    if let Some(student) = newest_checkpoint_of(&run_dir.join("checkpoints"), "distill") {
+        text += &format!("the student:  hover-deploy run --policy {}\n", student.display());
+    }
+    text
+}
+
+/// The store's checkpoint directory of `phase` with the highest sequence number.
+fn newest_checkpoint_of(store: &Path, phase: &str) -> Option<PathBuf> {
+    let marker = format!("-{phase}-");
+    std::fs::read_dir(store)
+        .ok()?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|path| path.file_name().is_some_and(|n| n.to_string_lossy().contains(&marker)))
+        .max()
 }
 
 fn supervise(remote: &RemoteArgs, coordinator: &mut Role, workers: &mut [Role]) -> Result<()> {
@@ -354,6 +425,17 @@ mod tests {
     use std::os::unix::fs::PermissionsExt;
 
     use super::*;
+
+    #[test]
+    fn actors_share_the_configs_environments_unless_each_is_given_a_count() {
+        let config = "[env]\nnum_envs = 64\n";
+        assert_eq!(environments_per_actor(config, 1, None).unwrap(), Vec::<usize>::new());
+        assert_eq!(environments_per_actor(config, 2, None).unwrap(), vec![32, 32]);
+        assert_eq!(environments_per_actor(config, 3, None).unwrap(), vec![22, 21, 21]);
+        assert_eq!(environments_per_actor(config, 2, Some(8)).unwrap(), vec![8, 8]);
+        let error = environments_per_actor("[env]\nnum_envs = 2\n", 3, None).unwrap_err();
+        assert!(error.to_string().contains("--num-envs"), "{error}");
+    }
 
     #[test]
     fn regression_a_token_that_cannot_be_drawn_stops_the_run() {

@@ -132,9 +132,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
     if let Some(n) = options.num_envs {
         config.env.num_envs = n;
     }
-    // Synchronous PPO: enough rollouts per policy version to fill the learner's batch alone, so an
-    // actor with fewer environments never leaves the learner waiting.
-    let rollouts_per_version = batch_envs.div_ceil(config.env.num_envs.max(1)).max(1);
+    let fills_a_batch = config.env.num_envs >= batch_envs;
     let model = RobotModel::h1();
     let reply = coordinator
         .register(RegisterRequest {
@@ -170,7 +168,7 @@ async fn session(options: &ActorOptions) -> Result<(), ActorError> {
         &id,
         &model,
         &config,
-        rollouts_per_version,
+        fills_a_batch,
         &auth,
         &coordinator,
         run_rx,
@@ -231,7 +229,7 @@ async fn follow_phases(
     id: &str,
     model: &RobotModel,
     config: &RolloutConfig,
-    rollouts_per_version: usize,
+    fills_a_batch: bool,
     auth: &AttachBearer,
     coordinator: &CoordinatorClient<AuthChannel>,
     mut run: watch::Receiver<(RunState, String)>,
@@ -273,7 +271,7 @@ async fn follow_phases(
             counters,
             epoch: state.epoch,
             network: phase_network(phase.kind()),
-            rollouts_per_version,
+            fills_a_batch,
             observations: phase.required_observations.clone(),
         };
         match phase_run.run(&learner, &mut run).await {
@@ -301,8 +299,9 @@ struct PhaseRun<'a> {
     epoch: u64,
     /// The network this phase trains, which alone may act in it.
     network: &'static str,
-    /// With synchronous PPO: rollouts an actor sends per policy version.
-    rollouts_per_version: usize,
+    /// Whether one rollout of this actor holds all the steps of a learner update; otherwise other actors
+    /// are expected to make up the rest.
+    fills_a_batch: bool,
     observations: Vec<String>,
 }
 
@@ -373,7 +372,7 @@ impl PhaseRun<'_> {
         } else {
             None
         };
-        let mut rollouts_of_version = 0;
+        let mut warned_of_a_short_batch = false;
         loop {
             if self.should_stop(run) {
                 return Ok(());
@@ -388,7 +387,6 @@ impl PhaseRun<'_> {
                         return Ok(());
                     };
                     held = newer;
-                    rollouts_of_version = 0;
                 }
                 if self.should_stop(run) {
                     return Ok(());
@@ -446,38 +444,61 @@ impl PhaseRun<'_> {
                     c.mean_episode_return = returns.iter().sum::<f64>() / returns.len() as f64;
                 }
             }
-            rollouts_of_version += 1;
-            if let Some(announcements) = announcements
-                .as_mut()
-                .filter(|_| rollouts_of_version >= self.rollouts_per_version)
-            {
-                rollouts_of_version = 0;
-                if !self.wait_for_newer_version(announcements, held.version, run).await? {
-                    return Ok(());
-                }
-                let Some(newer) = self.pull_phase_policy(&mut client, run).await? else {
-                    return Ok(());
+            if let Some(announcements) = &mut announcements {
+                // An actor whose rollout fills the learner's batch waits for the update however long it
+                // takes. One that shares the batch with others cannot know they exist: if the learner
+                // stays silent much longer than a rollout takes, it is waiting for more steps, and gets
+                // another rollout of the same version.
+                let patience = if self.fills_a_batch {
+                    f64::INFINITY
+                } else {
+                    (5.0 * started.elapsed().as_secs_f64()).max(1.0)
                 };
-                held = newer;
+                match self
+                    .wait_for_newer_version(announcements, held.version, patience, run)
+                    .await?
+                {
+                    Wait::Stop => return Ok(()),
+                    Wait::Newer => {
+                        let Some(newer) = self.pull_phase_policy(&mut client, run).await? else {
+                            return Ok(());
+                        };
+                        held = newer;
+                    }
+                    Wait::TimedOut => {
+                        if !warned_of_a_short_batch {
+                            warned_of_a_short_batch = true;
+                            tracing::warn!(
+                                actor = %self.id,
+                                environments = env.num_envs(),
+                                "the learner needs more steps per update than this actor's rollout: give the actors \
+                                 env.num_envs in all (hover run --local shares it among them)"
+                            );
+                        }
+                    }
+                }
             }
         }
     }
 
-    /// Waits until the learner announces a policy of this phase's network newer than `version`: true,
-    /// or false once the run moved on.
+    /// Waits until the learner announces a policy of this phase's network newer than `version`, for at
+    /// most `patience` seconds.
     async fn wait_for_newer_version(
         &self,
         announcements: &mut tonic::Streaming<PolicyAnnouncement>,
         version: u64,
+        patience: f64,
         run: &mut watch::Receiver<(RunState, String)>,
-    ) -> Result<bool, ActorError> {
+    ) -> Result<Wait, ActorError> {
+        let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(patience.min(1e6));
         loop {
             if self.should_stop(run) {
-                return Ok(false);
+                return Ok(Wait::Stop);
             }
             tokio::select! {
+                () = tokio::time::sleep_until(deadline) => return Ok(Wait::TimedOut),
                 announcement = announcements.next() => match announcement {
-                    Some(Ok(a)) if a.version > version && a.network == self.network => return Ok(true),
+                    Some(Ok(a)) if a.version > version && a.network == self.network => return Ok(Wait::Newer),
                     Some(Ok(_)) => {}
                     Some(Err(status)) => return Err(rpc("WatchPolicy")(status)),
                     None => return Err(ActorError::Protocol("the learner closed the policy announcements".into())),
@@ -581,6 +602,13 @@ async fn pull_policy(client: &mut LearnerClient<AuthChannel>) -> Result<HeldPoli
         network: done.header.network.clone(),
         policy: MlpPolicy::from_safetensors(&done.payload)?,
     })
+}
+
+/// How a wait for the learner's next policy version ended.
+enum Wait {
+    Newer,
+    TimedOut,
+    Stop,
 }
 
 /// The network a training phase trains: PPO the oracle, DAgger the student.

@@ -12,6 +12,7 @@ mod hover_train_distils_an_earlier_oracle;
 mod interop_numpy;
 mod interop_tensorboard;
 mod learner_kill_resumes;
+mod local_run_ends_with_its_evaluation;
 mod local_run_keeps_the_token_off_argv;
 mod roles_in_network_namespaces;
 mod synchronous_ppo_drops_no_rollout;
