@@ -169,8 +169,8 @@ fn the_shipped_student_tracks_a_wave_in_omnih2o_mode() {
         )
         .unwrap();
     assert_eq!(report.fell_at_s, None, "{report:?}");
-    // Over the three commanded keypoints (head and hands) the shipped student measured 192.5 mm here.
+    // Over the three commanded keypoints (head and hands) the shipped student measured 39.4 mm here.
     let tracked = &report.segments[0];
     assert_eq!(tracked.tracked_keypoints, 3);
-    assert!(tracked.mpjpe_mm < 250.0, "{tracked:?}");
+    assert!(tracked.mpjpe_mm < 80.0, "{tracked:?}");
 }

@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@abd5bed09e60981880e81bc832dbe0cb780c9ee6beb9469a838e283437e5eb63
+root_height^0:@0307d45103990a9cc3b363f3d368394c50985e1683f4b5fe55cdf08ab8888df7

@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@04a4022f20bbe3580e6e271381dddb295646749391c575f644af83f59c26904f
+root_height^0:@6fb9ecc0226dbb4c430a635a6003adccad33b57b14b31c6d82e6489dd053acfe
