@@ -1,6 +1,7 @@
 //! What the distributed pipeline costs in learning: the same run config for the same wall-clock minutes
 //! of oracle PPO through `hover-train` (one process) and through a local run (coordinator, learner and
-//! actors as processes on loopback) with 1 and 2 actors. Prints per pipeline the iterations, the env
+//! actors as processes on loopback) with 1 and 2 actors, which share the config's environments as
+//! `hover run --local` has them do. Prints per pipeline the iterations, the env
 //! steps the learner used, the env steps the actors produced, the stale (dropped) fraction, and a quick
 //! evaluation of the final oracle on the training clips (every clip from its start, mean action), with
 //! each figure's ratio to `hover-train`'s measured in the same run.
@@ -126,7 +127,12 @@ fn through_local_run(text: &str, actors: usize, batch: u64, config: &RolloutConf
     let run = LocalRun::new(text);
     let _coordinator = run.coordinator();
     let _learner = run.learner();
-    let _actors: Vec<_> = (0..actors).map(|i| run.actor(i)).collect();
+    // As `hover run --local`: the actors share the config's environments, so that each version's update
+    // takes one rollout from every actor.
+    let share = config.env.num_envs / actors;
+    let _actors: Vec<_> = (0..actors)
+        .map(|i| run.actor_with_envs(i, (actors > 1).then_some(share)))
+        .collect();
     let address = run.address();
     let limit = Instant::now() + Duration::from_secs(3600);
     let mut produced = 0;

@@ -321,6 +321,11 @@ impl LocalRun {
     }
 
     pub fn actor(&self, index: usize) -> Process {
+        self.actor_with_envs(index, None)
+    }
+
+    /// An actor with `num_envs` environments (`--num-envs`), or the config's count.
+    pub fn actor_with_envs(&self, index: usize, num_envs: Option<usize>) -> Process {
         let args: Vec<String> = [
             "--coordinator",
             &self.address(),
@@ -332,6 +337,11 @@ impl LocalRun {
         .map(String::from)
         .into_iter()
         .chain(self.trust_tls_args())
+        .chain(
+            num_envs
+                .into_iter()
+                .flat_map(|n| ["--num-envs".to_string(), n.to_string()]),
+        )
         .collect();
         Process::spawn(&format!("actor-{index}"), &binary("hover-actor"), &args, &self.logs())
     }

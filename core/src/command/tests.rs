@@ -249,6 +249,32 @@ fn sampler(config: MaskSamplerConfig, switch: ModeSwitch) -> MaskSampler {
     .unwrap()
 }
 
+/// The paper sampler's groups over the H1's layout.
+fn paper_groups(layout: &CommandLayout) -> Vec<Vec<usize>> {
+    [
+        (Half::Upper, ElementKind::Kinematic),
+        (Half::Upper, ElementKind::Joint),
+        (Half::Lower, ElementKind::Kinematic),
+        (Half::Lower, ElementKind::Joint),
+        (Half::Lower, ElementKind::Root),
+    ]
+    .iter()
+    .map(|&(h, k)| layout.group(h, k))
+    .collect()
+}
+
+/// The probability that the paper's sampler (both probabilities 0.5) draws an empty mask: a group is
+/// empty when its mode bit is off or every element is dropped. Empty masks are redrawn, so frequencies
+/// are conditional on a non-empty mask.
+fn paper_empty_probability(groups: &[Vec<usize>]) -> f64 {
+    groups.iter().map(|g| paper_group_empty(g.len())).product()
+}
+
+/// The probability that a group of `n` elements comes out empty.
+fn paper_group_empty(n: usize) -> f64 {
+    0.5 + 0.5 * 0.5f64.powi(n as i32)
+}
+
 #[test]
 fn paper_sampler_bit_frequencies_match_their_distribution() {
     let layout = h1_layout();
@@ -259,20 +285,8 @@ fn paper_sampler_bit_frequencies_match_their_distribution() {
         },
         ModeSwitch::Never,
     );
-    let groups: Vec<Vec<usize>> = [
-        (Half::Upper, ElementKind::Kinematic),
-        (Half::Upper, ElementKind::Joint),
-        (Half::Lower, ElementKind::Kinematic),
-        (Half::Lower, ElementKind::Joint),
-        (Half::Lower, ElementKind::Root),
-    ]
-    .iter()
-    .map(|&(h, k)| layout.group(h, k))
-    .collect();
-    // A group is empty when its mode bit is off or every element is dropped; empty masks are redrawn, so
-    // frequencies are conditional on a non-empty mask.
-    let group_empty = |n: usize| 0.5 + 0.5 * 0.5f64.powi(n as i32);
-    let p_empty: f64 = groups.iter().map(|g| group_empty(g.len())).product();
+    let groups = paper_groups(&layout);
+    let p_empty = paper_empty_probability(&groups);
     let p_element = 0.25 / (1.0 - p_empty);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut element_counts = [0usize; 49];
@@ -291,7 +305,7 @@ fn paper_sampler_bit_frequencies_match_their_distribution() {
         assert_frequency(&layout.elements[e].name, c, EPISODES, p_element);
     }
     for (g, &c) in group_counts.iter().enumerate() {
-        let p_on = (1.0 - group_empty(groups[g].len())) / (1.0 - p_empty);
+        let p_on = (1.0 - paper_group_empty(groups[g].len())) / (1.0 - p_empty);
         assert_frequency(&format!("group {g}"), c, EPISODES, p_on);
     }
 }
@@ -342,17 +356,7 @@ fn paper_with_modes_draws_a_named_mode_with_its_probability_and_else_the_papers_
     );
     // An empty paper mask is redrawn from the mixture, so the named share is conditional on a
     // non-empty draw: 0.3 / (0.3 + 0.7 · (1 − p_empty)).
-    let group_empty = |n: usize| 0.5 + 0.5 * 0.5f64.powi(n as i32);
-    let p_empty: f64 = [
-        (Half::Upper, ElementKind::Kinematic),
-        (Half::Upper, ElementKind::Joint),
-        (Half::Lower, ElementKind::Kinematic),
-        (Half::Lower, ElementKind::Joint),
-        (Half::Lower, ElementKind::Root),
-    ]
-    .iter()
-    .map(|&(h, k)| group_empty(layout.group(h, k).len()))
-    .product();
+    let p_empty = paper_empty_probability(&paper_groups(&layout));
     let p_named = named / (named + (1.0 - named) * (1.0 - p_empty));
     let left_hand = NamedMode::LeftHand.mask(&layout).unwrap();
     let head = NamedMode::Head.mask(&layout).unwrap();

@@ -29,16 +29,7 @@ fn a_completed_local_run_prints_its_evaluation_and_what_to_open_next() {
         .find("evaluation of checkpoint")
         .unwrap_or_else(|| panic!("{output}"));
     let table = &output[table_start..];
-    for mode in [
-        "exbody",
-        "humanplus",
-        "h2o",
-        "omnih2o",
-        "left_hand",
-        "right_hand",
-        "two_hands",
-        "head",
-    ] {
+    for mode in hover_actor::eval::table_modes().iter().map(|m| m.name()) {
         let line = table
             .lines()
             .find(|l| l.trim_start().starts_with(&format!("{mode} ")))
