@@ -13,11 +13,14 @@ pub fn report_skip(test: &str, reason: &str) {
     let Some(path) = std::env::var_os(SKIPPED_TESTS_ENV) else {
         return;
     };
+    // One write of the whole line: tests skip from parallel threads and processes, and appends of one
+    // write each do not interleave.
+    let line = format!("{test}: {reason}\n");
     let appended = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(&path)
-        .and_then(|mut file| writeln!(file, "{test}: {reason}"));
+        .and_then(|mut file| file.write_all(line.as_bytes()));
     if let Err(error) = appended {
         eprintln!(
             "could not record the skip in {}: {error}",
