@@ -16,7 +16,8 @@ use hover_proto::tls::ClientTlsArgs;
 use hover_proto::StatusRequest;
 
 use crate::cli::{RemoteArgs, RunArgs};
-use crate::remote::{client, runtime, RunProgress};
+use crate::progress::RunProgress;
+use crate::remote::{client, runtime};
 
 static STOP: AtomicBool = AtomicBool::new(false);
 

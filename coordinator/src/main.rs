@@ -3,6 +3,7 @@
 mod cli;
 mod eval_cli;
 mod local;
+mod progress;
 mod remote;
 mod self_signed;
 

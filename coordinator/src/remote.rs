@@ -10,12 +10,12 @@ use hover_proto::limits::MessageLimits;
 use hover_proto::transfer::{checkpoint_dir_name, reassemble, unpack_checkpoint_files};
 use hover_proto::transport::{self, AuthChannel};
 use hover_proto::{
-    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role, RunStatus,
+    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role,
     StatusReply, StatusRequest,
 };
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::RemoteArgs;
+use crate::progress::RunProgress;
 
 const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
 
@@ -99,65 +99,6 @@ pub fn status(args: &RemoteArgs) -> Result<()> {
         print!("{}", describe(reply.get_ref()));
         Ok(())
     })
-}
-
-/// Progress bars for a run, one per phase, fed from status replies.
-pub struct RunProgress {
-    bar: Option<ProgressBar>,
-    epoch: u64,
-}
-
-impl RunProgress {
-    pub fn new() -> RunProgress {
-        RunProgress { bar: None, epoch: 0 }
-    }
-
-    /// Shows `reply`; returns true once the run has ended.
-    pub fn show(&mut self, reply: &StatusReply) -> bool {
-        let run = reply.run.clone().unwrap_or_default();
-        let phase = run.phase.clone().unwrap_or_default();
-        if self.bar.is_none() || run.epoch != self.epoch {
-            if let Some(bar) = self.bar.take() {
-                bar.finish();
-            }
-            let bar = ProgressBar::new(phase.target_iterations.max(1)).with_style(
-                ProgressStyle::with_template("{prefix:>10} {bar:30} {pos}/{len} {elapsed_precise} {msg}")
-                    .expect("a valid progress template"),
-            );
-            bar.set_prefix(phase.name.clone());
-            self.bar = Some(bar);
-            self.epoch = run.epoch;
-        }
-        let learner = reply
-            .participants
-            .iter()
-            .find(|p| p.role() == Role::Learner && p.alive)
-            .and_then(|p| p.stats.clone())
-            .unwrap_or_default();
-        let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
-        let alive = reply
-            .participants
-            .iter()
-            .filter(|p| p.role() == Role::Actor && p.alive)
-            .count();
-        let bar = self.bar.as_ref().expect("set above");
-        bar.set_position(phase.iteration);
-        bar.set_message(format!(
-            "{} | fps {:.0} | reward {:.3} | actors {alive} | lag {:.2}",
-            run.status()
-                .as_str_name()
-                .trim_start_matches("RUN_STATUS_")
-                .to_lowercase(),
-            gauge("fps"),
-            gauge("mean_reward"),
-            gauge("policy_lag"),
-        ));
-        let ended = matches!(run.status(), RunStatus::Completed | RunStatus::Failed);
-        if ended {
-            bar.finish();
-        }
-        ended
-    }
 }
 
 pub fn watch(args: &RemoteArgs) -> Result<()> {

@@ -5,6 +5,7 @@ pub mod durable;
 pub mod file_names;
 pub mod hex;
 pub mod kinematics;
+pub mod learning;
 pub mod logging;
 pub mod math;
 pub mod metrics;

@@ -18,6 +18,10 @@ pub enum RecordingCheckError {
     UnknownChannel(u16),
     #[error("the statistics say {field} = {summary}, the file holds {counted}")]
     StatisticsMismatch { field: String, summary: u64, counted: u64 },
+    /// The MCAP reader itself failed on the file (mcap 0.26 overflows on a record longer than the
+    /// chunk it is in): the file is malformed.
+    #[error("MCAP: the reader failed on a malformed file: {0}")]
+    ReaderFailed(String),
 }
 
 /// One topic of a verified recording.
@@ -61,6 +65,18 @@ const RECORD_LENGTH_LIMIT: usize = 64 << 20;
 
 /// Reads the whole recording, checking every CRC and the statistics; fails on the first problem.
 pub fn verify_recording(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheckError> {
+    // The reader is a dependency's; a panic of it on a malformed file becomes that file's error.
+    std::panic::catch_unwind(|| read_and_check(bytes)).unwrap_or_else(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|text| text.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".to_string());
+        Err(RecordingCheckError::ReaderFailed(message))
+    })
+}
+
+fn read_and_check(bytes: &[u8]) -> Result<RecordingSummary, RecordingCheckError> {
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)

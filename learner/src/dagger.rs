@@ -9,7 +9,7 @@ use crate::adam::Adam;
 use crate::batch::DistillationBatch;
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::DaggerConfig;
-use crate::device::DeviceChoice;
+use crate::device::{DeviceChoice, ResolveDevice};
 use crate::error::LearnerError;
 use crate::losses::{clip_gradient_norm, distillation_loss};
 use crate::mlp::Mlp;

@@ -1,26 +1,19 @@
 //! Where the learner's tensors live.
 
-use serde::{Deserialize, Serialize};
 use tch::Device;
+
+pub use crate::config::DeviceChoice;
 
 use crate::error::LearnerError;
 
-/// Device choice of a run config: `auto` uses CUDA when libtorch sees a device, else the CPU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum DeviceChoice {
-    /// CUDA device 0 when available, else CPU.
-    #[default]
-    Auto,
-    /// Always the CPU.
-    Cpu,
-    /// CUDA device 0; an error when none is available.
-    Cuda,
+/// Where a run config's device choice puts the tensors on this machine.
+pub trait ResolveDevice {
+    /// Resolves the choice against the machine.
+    fn resolve(self) -> Result<Device, LearnerError>;
 }
 
-impl DeviceChoice {
-    /// Resolves the choice against the machine.
-    pub fn resolve(self) -> Result<Device, LearnerError> {
+impl ResolveDevice for DeviceChoice {
+    fn resolve(self) -> Result<Device, LearnerError> {
         match self {
             DeviceChoice::Cpu => Ok(Device::Cpu),
             DeviceChoice::Auto => Ok(Device::cuda_if_available()),

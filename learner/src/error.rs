@@ -70,3 +70,12 @@ pub enum CheckpointError {
     #[error("checkpoint config: {0}")]
     Config(String),
 }
+
+impl From<crate::config::FieldError> for LearnerError {
+    fn from(error: crate::config::FieldError) -> Self {
+        LearnerError::Config {
+            field: error.field,
+            reason: error.reason,
+        }
+    }
+}

@@ -25,6 +25,6 @@ pub use batch::{DistillationBatch, PpoDims, RolloutBatch};
 pub use checkpoint::{Checkpoint, CheckpointManifest};
 pub use config::{DaggerConfig, LearningRateSchedule, NormalizerConfig, PpoConfig};
 pub use dagger::{DaggerDims, DaggerLearner, DaggerStats};
-pub use device::DeviceChoice;
+pub use device::{DeviceChoice, ResolveDevice};
 pub use error::{CheckpointError, LearnerError};
 pub use ppo::{ActionSample, PpoLearner, PpoStats};

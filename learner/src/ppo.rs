@@ -9,7 +9,7 @@ use crate::adam::Adam;
 use crate::batch::{PpoDims, RolloutBatch};
 use crate::checkpoint::{Checkpoint, CheckpointReader, CheckpointWriter};
 use crate::config::{LearningRateSchedule, PpoConfig};
-use crate::device::DeviceChoice;
+use crate::device::{DeviceChoice, ResolveDevice};
 use crate::error::LearnerError;
 use crate::gae::{generalized_advantages, GaeInput};
 use crate::losses::{

@@ -145,9 +145,23 @@ pub struct Reassembler<H> {
     declared: u64,
     next_sequence: u64,
     frames_seen: u64,
-    buffer: BytesMut,
+    /// Payload bytes checked so far.
+    received: u64,
+    /// The payload, unless streaming.
+    buffer: Option<BytesMut>,
     hasher: Sha256,
     finished: bool,
+}
+
+/// What one frame brought to a streaming [`Reassembler`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Streamed<H> {
+    /// The header, accepted (read it with [`Reassembler::header`]).
+    Header,
+    /// The next checked slice of the payload, in order.
+    Data(Bytes),
+    /// The trailer: size and sha256 verified; the payload is empty (the caller kept the data).
+    Done(Reassembled<H>),
 }
 
 impl<H: DeclaresSize> Reassembler<H> {
@@ -159,9 +173,19 @@ impl<H: DeclaresSize> Reassembler<H> {
             declared: 0,
             next_sequence: 0,
             frames_seen: 0,
-            buffer: BytesMut::new(),
+            received: 0,
+            buffer: Some(BytesMut::new()),
             hasher: Sha256::new(),
             finished: false,
+        }
+    }
+
+    /// Checks frames as [`Reassembler::new`] does without keeping the payload: each checked data chunk is
+    /// handed back by [`Reassembler::push_streaming`], so a receiver writes it out and holds one chunk.
+    pub fn streaming(max_total_bytes: u64) -> Self {
+        Self {
+            buffer: None,
+            ..Self::new(max_total_bytes)
         }
     }
 
@@ -172,18 +196,27 @@ impl<H: DeclaresSize> Reassembler<H> {
 
     /// Feeds one frame; returns the verified payload after the trailer.
     pub fn push(&mut self, frame: Frame<H>) -> Result<Option<Reassembled<H>>, TransferError> {
+        Ok(match self.push_streaming(frame)? {
+            Streamed::Done(done) => Some(done),
+            Streamed::Header | Streamed::Data(_) => None,
+        })
+    }
+
+    /// Feeds one frame and says what it brought: the header, a checked slice of the payload, or the
+    /// verified end (with the payload, unless the reassembler is [`Reassembler::streaming`]).
+    pub fn push_streaming(&mut self, frame: Frame<H>) -> Result<Streamed<H>, TransferError> {
         let index = self.frames_seen;
         self.frames_seen += 1;
         if self.finished {
             return Err(TransferError::FrameAfterTrailer { index });
         }
         match (frame, self.header.is_some()) {
-            (Frame::Header(header), false) => self.accept_header(header).map(|()| None),
+            (Frame::Header(header), false) => self.accept_header(header).map(|()| Streamed::Header),
             (Frame::Header(_), true) => Err(TransferError::DuplicateHeader { index }),
             (Frame::Data(_), false) => Err(TransferError::MissingHeader { index, got: "data" }),
             (Frame::Trailer(_), false) => Err(TransferError::MissingHeader { index, got: "trailer" }),
-            (Frame::Data(chunk), true) => self.accept_data(chunk).map(|()| None),
-            (Frame::Trailer(trailer), true) => self.finish(trailer).map(Some),
+            (Frame::Data(chunk), true) => self.accept_data(chunk).map(Streamed::Data),
+            (Frame::Trailer(trailer), true) => self.finish(trailer).map(Streamed::Done),
         }
     }
 
@@ -192,12 +225,23 @@ impl<H: DeclaresSize> Reassembler<H> {
         &mut self,
         message: M,
     ) -> Result<Option<Reassembled<H>>, TransferError> {
-        match message.into_frame() {
-            Some(frame) => self.push(frame),
-            None => Err(TransferError::EmptyFrame {
-                index: self.frames_seen,
-            }),
-        }
+        let frame = self.frame_of(message)?;
+        self.push(frame)
+    }
+
+    /// [`Reassembler::push_streaming`] for one message; a message without a part is refused.
+    pub fn push_message_streaming<M: ChunkMessage<Header = H>>(
+        &mut self,
+        message: M,
+    ) -> Result<Streamed<H>, TransferError> {
+        let frame = self.frame_of(message)?;
+        self.push_streaming(frame)
+    }
+
+    fn frame_of<M: ChunkMessage<Header = H>>(&self, message: M) -> Result<Frame<H>, TransferError> {
+        message.into_frame().ok_or(TransferError::EmptyFrame {
+            index: self.frames_seen,
+        })
     }
 
     /// The error to report when the stream ends before the trailer.
@@ -205,7 +249,7 @@ impl<H: DeclaresSize> Reassembler<H> {
         match self.header {
             None => TransferError::NoHeader,
             Some(_) => TransferError::Truncated {
-                received: self.buffer.len() as u64,
+                received: self.received,
                 declared: self.declared,
             },
         }
@@ -220,20 +264,22 @@ impl<H: DeclaresSize> Reassembler<H> {
             });
         }
         // Reserving the declared size up front is safe: it is already bounded.
-        self.buffer.reserve(declared as usize);
+        if let Some(buffer) = self.buffer.as_mut() {
+            buffer.reserve(declared as usize);
+        }
         self.declared = declared;
         self.header = Some(header);
         Ok(())
     }
 
-    fn accept_data(&mut self, chunk: DataChunk) -> Result<(), TransferError> {
+    fn accept_data(&mut self, chunk: DataChunk) -> Result<Bytes, TransferError> {
         if chunk.sequence != self.next_sequence {
             return Err(TransferError::OutOfOrder {
                 expected: self.next_sequence,
                 got: chunk.sequence,
             });
         }
-        let received = self.buffer.len() as u64 + chunk.data.len() as u64;
+        let received = self.received + chunk.data.len() as u64;
         if received > self.declared {
             return Err(TransferError::ExceedsDeclaredSize {
                 sequence: chunk.sequence,
@@ -242,14 +288,17 @@ impl<H: DeclaresSize> Reassembler<H> {
             });
         }
         self.hasher.update(&chunk.data);
-        self.buffer.extend_from_slice(&chunk.data);
+        if let Some(buffer) = self.buffer.as_mut() {
+            buffer.extend_from_slice(&chunk.data);
+        }
+        self.received = received;
         self.next_sequence += 1;
-        Ok(())
+        Ok(chunk.data)
     }
 
     fn finish(&mut self, trailer: TransferTrailer) -> Result<Reassembled<H>, TransferError> {
         self.finished = true;
-        let received = self.buffer.len() as u64;
+        let received = self.received;
         if received != self.declared {
             return Err(TransferError::SizeMismatch {
                 received,
@@ -266,7 +315,7 @@ impl<H: DeclaresSize> Reassembler<H> {
         let header = self.header.take().ok_or(TransferError::NoHeader)?;
         Ok(Reassembled {
             header,
-            payload: std::mem::take(&mut self.buffer).freeze(),
+            payload: self.buffer.take().map(BytesMut::freeze).unwrap_or_default(),
             sha256: actual,
         })
     }
@@ -370,21 +419,59 @@ pub fn unpack_checkpoint_files(
     header: &CheckpointHeader,
     payload: &Bytes,
 ) -> Result<Vec<(String, Bytes)>, TransferError> {
+    checkpoint_file_ranges(header, payload.len() as u64)?
+        .into_iter()
+        .map(|range| {
+            let data = payload.slice(range.start as usize..range.end as usize);
+            range.check_sha256(sha256_hex(&data))?;
+            Ok((range.name, data))
+        })
+        .collect()
+}
+
+/// Where one declared file of a checkpoint lies in its payload.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileRange {
+    pub name: String,
+    pub start: u64,
+    pub end: u64,
+    /// As declared by the sender.
+    pub sha256: String,
+}
+
+impl FileRange {
+    /// Refuses the file when its bytes hash to `actual` instead of the declared digest.
+    pub fn check_sha256(&self, actual: String) -> Result<(), TransferError> {
+        if self.sha256.eq_ignore_ascii_case(&actual) {
+            Ok(())
+        } else {
+            Err(TransferError::FileShaMismatch {
+                name: self.name.clone(),
+                declared: self.sha256.clone(),
+                actual,
+            })
+        }
+    }
+}
+
+/// The files `header.meta.files` declares, as consecutive ranges that cover a payload of `payload_len`
+/// bytes exactly, each with a plain file name named once. Their digests are the caller's to check
+/// ([`FileRange::check_sha256`]), so that a receiver can hash a payload it streams to disk.
+pub fn checkpoint_file_ranges(header: &CheckpointHeader, payload_len: u64) -> Result<Vec<FileRange>, TransferError> {
     let files = header
         .meta
         .as_ref()
         .map(|meta| meta.files.as_slice())
         .unwrap_or_default();
-    let payload_len = payload.len() as u64;
     let mut offset = 0u64;
-    let mut unpacked: Vec<(String, Bytes)> = Vec::with_capacity(files.len());
+    let mut ranges: Vec<FileRange> = Vec::with_capacity(files.len());
     for file in files {
         if !is_plain_name(&file.name) {
             return Err(TransferError::UnsafeFileName {
                 name: file.name.clone(),
             });
         }
-        if unpacked.iter().any(|(name, _)| *name == file.name) {
+        if ranges.iter().any(|range| range.name == file.name) {
             return Err(TransferError::DuplicateFileName {
                 name: file.name.clone(),
             });
@@ -397,16 +484,12 @@ pub fn unpack_checkpoint_files(
                 payload: payload_len,
             });
         }
-        let data = payload.slice(offset as usize..end as usize);
-        let actual = sha256_hex(&data);
-        if !file.sha256.eq_ignore_ascii_case(&actual) {
-            return Err(TransferError::FileShaMismatch {
-                name: file.name.clone(),
-                declared: file.sha256.clone(),
-                actual,
-            });
-        }
-        unpacked.push((file.name.clone(), data));
+        ranges.push(FileRange {
+            name: file.name.clone(),
+            start: offset,
+            end,
+            sha256: file.sha256.clone(),
+        });
         offset = end;
     }
     if offset != payload_len {
@@ -415,7 +498,7 @@ pub fn unpack_checkpoint_files(
             payload: payload_len,
         });
     }
-    Ok(unpacked)
+    Ok(ranges)
 }
 
 #[cfg(test)]
@@ -452,6 +535,54 @@ mod tests {
             }
         }
         Err(reassembler.ended_early())
+    }
+
+    /// Streams `frames` through a streaming reassembler: the data it handed back and how it ended.
+    fn feed_streaming(
+        frames: Vec<Frame<PolicyHeader>>,
+        max: u64,
+    ) -> (Vec<u8>, Result<Reassembled<PolicyHeader>, TransferError>) {
+        let mut reassembler = Reassembler::streaming(max);
+        let mut data = Vec::new();
+        for frame in frames {
+            match reassembler.push_streaming(frame) {
+                Ok(Streamed::Header) => assert!(reassembler.header().is_some()),
+                Ok(Streamed::Data(chunk)) => data.extend_from_slice(&chunk),
+                Ok(Streamed::Done(done)) => return (data, Ok(done)),
+                Err(error) => return (data, Err(error)),
+            }
+        }
+        let error = reassembler.ended_early();
+        (data, Err(error))
+    }
+
+    #[test]
+    fn a_streaming_reassembler_hands_back_the_payload_in_order_and_keeps_none_of_it() {
+        let payload: Vec<u8> = (0..1000u32).map(|i| (i * 7 % 251) as u8).collect();
+        let (data, done) = feed_streaming(frames(&payload, 64), 10_000);
+        let done = done.unwrap();
+        assert_eq!(data, payload);
+        assert!(done.payload.is_empty());
+        assert_eq!(done.sha256, sha256_hex(&payload));
+        assert_eq!(done.header, header(1000));
+    }
+
+    #[test]
+    fn a_streaming_reassembler_refuses_what_the_buffered_one_refuses() {
+        let payload = vec![5u8; 300];
+        let mut corrupted = frames(&payload, 100);
+        if let Some(Frame::Data(chunk)) = corrupted.get_mut(2) {
+            chunk.data = Bytes::from(vec![6u8; 100]);
+        }
+        let buffered = feed(corrupted.clone(), 10_000).unwrap_err();
+        let (_, streamed) = feed_streaming(corrupted, 10_000);
+        assert!(matches!(buffered, TransferError::ShaMismatch { .. }), "{buffered}");
+        assert_eq!(streamed.unwrap_err(), buffered);
+        let mut truncated = frames(&payload, 100);
+        truncated.pop();
+        let (data, streamed) = feed_streaming(truncated.clone(), 10_000);
+        assert_eq!(data.len(), 300);
+        assert_eq!(streamed.unwrap_err(), feed(truncated, 10_000).unwrap_err());
     }
 
     #[test]

@@ -20,7 +20,7 @@ use hover_actor::role::RolloutConfig;
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
 use hover_proto::Role;
-use hover_tests::{binary, phase_name, status, LocalRun};
+use hover_tests::{binary, curve_column, phase_name, status, LocalRun};
 
 struct Outcome {
     pipeline: String,
@@ -158,7 +158,7 @@ fn through_local_run(text: &str, actors: usize, batch: u64, config: &RolloutConf
     }
     let curve = run.dir.path().join("learner/oracle_progress.csv");
     let iterations = curve_rows(&curve);
-    let stale_chunks = last_value(&curve, "Perf/stale_chunks") as u64;
+    let stale_chunks = curve_column(&curve, "Perf/stale_chunks").last().copied().unwrap_or(0.0) as u64;
     let policy = newest_oracle_policy(&run.run_dir().join("checkpoints"));
     let (survival, mpjpe_mm) = quick_evaluation(&policy, config);
     Outcome {
@@ -175,21 +175,6 @@ fn through_local_run(text: &str, actors: usize, batch: u64, config: &RolloutConf
 fn curve_rows(csv: &Path) -> usize {
     let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
     text.lines().count().saturating_sub(1)
-}
-
-fn last_value(csv: &Path, column: &str) -> f64 {
-    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let index = header
-        .iter()
-        .position(|c| *c == column)
-        .unwrap_or_else(|| panic!("no {column} in {}", csv.display()));
-    lines
-        .last()
-        .and_then(|line| line.split(',').nth(index))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0.0)
 }
 
 /// The policy of the store's oracle checkpoint of the highest iteration.

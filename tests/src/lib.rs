@@ -16,8 +16,12 @@ use std::time::{Duration, Instant};
 
 use hover_proto::auth::AttachBearer;
 use hover_proto::limits::MessageLimits;
+use hover_proto::transfer::{reassemble, sha256_hex, split, Reassembled};
 use hover_proto::transport::{self, ClientTls};
-use hover_proto::{CheckpointMeta, ListCheckpointsRequest, RunStatus, StatusReply, StatusRequest};
+use hover_proto::{
+    CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, ListCheckpointsRequest, PullCheckpointRequest,
+    RunStatus, StatusReply, StatusRequest,
+};
 
 pub const TOKEN: &str = "test-token";
 
@@ -408,6 +412,145 @@ pub fn list_checkpoints(address: &str) -> Vec<CheckpointMeta> {
             .into_inner()
             .checkpoints
     })
+}
+
+async fn coordinator_client(
+    address: &str,
+) -> hover_proto::coordinator_client::CoordinatorClient<hover_proto::transport::AuthChannel> {
+    let channel = transport::connect(address, None, Duration::from_secs(5))
+        .await
+        .expect("the coordinator is reachable");
+    transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), MessageLimits::default())
+}
+
+/// Uploads `files` as an oracle checkpoint of the tiny run at `iteration`; the stored metadata.
+pub async fn upload_checkpoint(address: &str, iteration: u64, files: &[(&str, Vec<u8>)]) -> CheckpointMeta {
+    let meta = CheckpointMeta {
+        run: "tiny".into(),
+        phase: "oracle".into(),
+        iteration,
+        files: files
+            .iter()
+            .map(|(name, data)| CheckpointFile {
+                name: name.to_string(),
+                size: data.len() as u64,
+                sha256: sha256_hex(data),
+            })
+            .collect(),
+        ..Default::default()
+    };
+    let payload = bytes::Bytes::from(files.iter().flat_map(|(_, d)| d.clone()).collect::<Vec<u8>>());
+    let header = CheckpointHeader {
+        meta: Some(meta),
+        total_size: payload.len() as u64,
+    };
+    let frames: Vec<CheckpointChunk> = split(header, payload, MessageLimits::default().chunk_payload_bytes()).collect();
+    coordinator_client(address)
+        .await
+        .upload_checkpoint(tokio_stream::iter(frames))
+        .await
+        .expect("UploadCheckpoint")
+        .into_inner()
+        .stored
+        .expect("the stored checkpoint")
+}
+
+/// Pulls checkpoint `id` whole, verified frame by frame.
+pub async fn pull_checkpoint(address: &str, id: &str) -> Reassembled<CheckpointHeader> {
+    let frames = coordinator_client(address)
+        .await
+        .pull_checkpoint(PullCheckpointRequest { id: id.to_string() })
+        .await
+        .expect("PullCheckpoint")
+        .into_inner();
+    reassemble::<CheckpointChunk, _>(frames, u64::MAX)
+        .await
+        .expect("a verified pull")
+}
+
+/// The environment spec of [`TINY_CONFIG`], as its actors and learner compute it.
+pub fn tiny_env_spec() -> hover_proto::EnvSpec {
+    let config = hover_actor::role::RolloutConfig::from_toml(TINY_CONFIG).expect("the tiny config");
+    hover_actor::role::env_spec(&hover_core::robot::RobotModel::h1(), &config.env).expect("its spec")
+}
+
+/// A well-formed oracle chunk of zeros (T = 4, N = 1) from actor `actor_id`, policy `version`, run
+/// `epoch`: what the learner accepts when the version is current.
+pub fn oracle_chunk(
+    spec: &hover_proto::EnvSpec,
+    actor_id: &str,
+    version: u64,
+    epoch: u64,
+) -> hover_proto::TrajectoryChunk {
+    use hover_proto::Tensor;
+    let (t, n, a) = (4u32, 1u32, spec.action_size);
+    let filled = |name: &str, shape: &[u32], value: f32| {
+        Tensor::from_f32(name, shape, &vec![value; shape.iter().product::<u32>() as usize]).expect("a tensor")
+    };
+    let size = |name: &str| spec.observation(name).expect("an oracle layout").size;
+    hover_proto::TrajectoryChunk {
+        actor_id: actor_id.into(),
+        policy_version: version,
+        epoch,
+        steps: t,
+        envs: n,
+        observations: vec![
+            filled("teacher", &[t, n, size("teacher")], 0.0),
+            filled("critic", &[t, n, size("critic")], 0.0),
+        ],
+        bootstrap_observations: vec![
+            filled("teacher", &[n, size("teacher")], 0.0),
+            filled("critic", &[n, size("critic")], 0.0),
+        ],
+        actions: Some(filled("actions", &[t, n, a], 0.0)),
+        log_probs: Some(filled("log_probs", &[t, n], 0.0)),
+        action_means: Some(filled("action_means", &[t, n, a], 0.0)),
+        action_stds: Some(filled("action_stds", &[t, n, a], 1.0)),
+        rewards: Some(filled("rewards", &[t, n], 0.0)),
+        terminated: vec![0; (t * n) as usize].into(),
+        truncated: vec![0; (t * n) as usize].into(),
+        final_observations: vec![filled("critic", &[0, size("critic")], 0.0)],
+        ..Default::default()
+    }
+}
+
+/// The values of `column` in a learner curve (`<phase>_progress.csv`), one per iteration.
+pub fn curve_column(csv: &Path, column: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let index = header
+        .iter()
+        .position(|c| *c == column)
+        .unwrap_or_else(|| panic!("no {column} in {}: {header:?}", csv.display()));
+    lines
+        .map(|line| {
+            line.split(',')
+                .nth(index)
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("{}: a row without a number for {column}: {line}", csv.display()))
+        })
+        .collect()
+}
+
+/// A process's resident memory now (`VmRSS`), in bytes.
+pub fn resident_bytes(pid: u32) -> u64 {
+    proc_status_bytes(pid, "VmRSS:")
+}
+
+/// A process's peak resident memory (`VmHWM` of `/proc/PID/status`), in bytes.
+pub fn peak_resident_bytes(pid: u32) -> u64 {
+    proc_status_bytes(pid, "VmHWM:")
+}
+
+fn proc_status_bytes(pid: u32, field: &str) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("the process's status");
+    let kib: u64 = status
+        .lines()
+        .find_map(|line| line.strip_prefix(field))
+        .and_then(|value| value.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or_else(|| panic!("no {field} line for process {pid}"));
+    kib * 1024
 }
 
 /// Polls the status until `done` holds; `None` after `timeout`.

@@ -8,9 +8,9 @@ use hover_actor::env::{ActionTargets, EnvConfig, ObservationSet, VecEnv};
 use hover_core::robot::RobotModel;
 use hover_learner::{DaggerDims, DaggerLearner, DaggerStats, DistillationBatch, PpoLearner};
 
-use crate::baseline::PolicyObservation;
 use crate::log::{EpisodeSummary, ProgressLog};
 use crate::{load_motions, save_phase, RunConfig, TrainError};
+use hover_config::PolicyObservation;
 
 #[derive(Clone, Debug)]
 pub struct DistillIteration {

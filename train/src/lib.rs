@@ -3,8 +3,6 @@
 //! loops split across processes; this is the reference they are measured against, and the quickest way
 //! to train on one machine.
 
-mod baseline;
-mod config;
 mod distill;
 mod log;
 mod motions;
@@ -16,9 +14,8 @@ use std::path::{Path, PathBuf};
 
 use hover_learner::Checkpoint;
 
-pub use baseline::{OracleConfig, PolicyObservation};
-pub use config::{MotionSource, RunConfig, Schedule};
 pub use distill::{distill_student, DistillIteration, LabelConversion};
+pub use hover_config::{MotionSource, OracleConfig, PolicyObservation, RunConfig, RunConfigError, Schedule};
 pub use log::{tensorboard_tag, CsvLog, EpisodeSummary, ProgressLog, TENSORBOARD_DIR};
 pub use motions::load_motions;
 pub use oracle::{load_oracle, train_oracle, OracleIteration};
@@ -41,6 +38,8 @@ pub enum TrainError {
     EventFile(#[from] tensorboard::EventFileError),
     #[error(transparent)]
     Override(#[from] hover_core::overrides::OverrideError),
+    #[error(transparent)]
+    RunConfig(#[from] hover_config::RunConfigError),
 }
 
 /// The acting policy's file inside a checkpoint directory: the `hover_core::policy` safetensors that

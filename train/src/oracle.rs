@@ -1,5 +1,5 @@
 //! The oracle phase: PPO on the teacher observation, rolled out in the vectorised environment; with
-//! `oracle.observation = "student"` the same loop trains the RL baselines (see [`crate::baseline`]).
+//! `oracle.observation = "student"` the same loop trains the RL baselines (see [`hover_config::oracle`]).
 
 use std::path::Path;
 use std::time::Instant;
@@ -9,10 +9,10 @@ use hover_core::reward::{RewardGroup, RewardTerm, NUM_REWARD_TERMS};
 use hover_core::robot::RobotModel;
 use hover_learner::{Checkpoint, PpoDims, PpoLearner, PpoStats, RolloutBatch};
 
-use crate::baseline::PolicyObservation;
 use crate::log::{EpisodeSummary, ProgressLog};
 use crate::role::LEARNER_MANIFEST_FILE;
 use crate::{load_motions, save_phase, RunConfig, TrainError};
+use hover_config::PolicyObservation;
 
 /// What one oracle iteration reports.
 #[derive(Clone, Debug)]

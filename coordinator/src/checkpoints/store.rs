@@ -209,20 +209,7 @@ impl CheckpointStore {
             files.push((entry.name.clone(), data));
         }
         let total: u64 = files.iter().map(|(_, data)| data.len() as u64).sum();
-        if total != manifest.size {
-            return Err(StoreError::corrupt(
-                id,
-                format!("files hold {total} bytes, manifest.size says {}", manifest.size),
-            ));
-        }
-        let actual = hex(&whole.finalize());
-        if actual != manifest.sha256 {
-            let problem = format!(
-                "checkpoint sha256 is {actual}, manifest.sha256 says {}",
-                manifest.sha256
-            );
-            return Err(StoreError::corrupt(id, problem));
-        }
+        check_whole(id, &manifest, total, hex(&whole.finalize()))?;
         Ok(Checkpoint { manifest, files })
     }
 
@@ -231,9 +218,46 @@ impl CheckpointStore {
         self.latest_id()?.map(|id| self.read(&id)).transpose()
     }
 
-    /// Verifies checkpoint `id` (as [`CheckpointStore::read`]) and returns its manifest.
+    /// Verifies checkpoint `id` as [`CheckpointStore::read`] does and returns its manifest, reading each
+    /// file in blocks: memory stays bounded whatever the checkpoint's size.
     pub fn verify(&self, id: &str) -> Result<Manifest, StoreError> {
-        self.read(id).map(|checkpoint| checkpoint.manifest)
+        let manifest = self.read_manifest(id)?;
+        let dir = self.root.join(id);
+        let mut whole = Sha256::new();
+        let mut buffer = vec![0u8; COPY_BUFFER_BYTES];
+        for entry in &manifest.files {
+            check_listed_name(id, entry)?;
+            let mut file = File::open(dir.join(&entry.name)).map_err(|error| unreadable(id, entry, error))?;
+            let mut own = Sha256::new();
+            let mut size = 0u64;
+            loop {
+                let read = file.read(&mut buffer).map_err(|error| unreadable(id, entry, error))?;
+                if read == 0 {
+                    break;
+                }
+                own.update(&buffer[..read]);
+                whole.update(&buffer[..read]);
+                size += read as u64;
+            }
+            check_file(id, entry, size, hex(&own.finalize()))?;
+        }
+        let total: u64 = manifest.files.iter().map(|entry| entry.size).sum();
+        check_whole(id, &manifest, total, hex(&whole.finalize()))?;
+        Ok(manifest)
+    }
+
+    /// The payload of checkpoint `id` (its files concatenated in manifest order) as a reader, after
+    /// [`CheckpointStore::verify`]: a sender streams it without holding it, and hashes what it sends,
+    /// since the files could still change under it.
+    pub fn open_payload(&self, id: &str) -> Result<(Manifest, Box<dyn Read + Send>), StoreError> {
+        let manifest = self.verify(id)?;
+        let dir = self.root.join(id);
+        let mut payload: Box<dyn Read + Send> = Box::new(std::io::empty());
+        for entry in &manifest.files {
+            let file = File::open(dir.join(&entry.name)).map_err(|error| unreadable(id, entry, error))?;
+            payload = Box::new(payload.chain(file.take(entry.size)));
+        }
+        Ok((manifest, payload))
     }
 
     fn read_manifest(&self, id: &str) -> Result<Manifest, StoreError> {
@@ -398,10 +422,22 @@ fn write_staged(
 }
 
 fn read_verified_file(id: &str, dir: &Path, entry: &ManifestFile) -> Result<Vec<u8>, StoreError> {
-    check_file_name(&entry.name).map_err(|error| StoreError::corrupt(id, format!("{MANIFEST_FILE}: {error}")))?;
-    let data = fs::read(dir.join(&entry.name))
-        .map_err(|error| StoreError::corrupt(id, format!("file {}: cannot be read: {error}", entry.name)))?;
-    let size = data.len() as u64;
+    check_listed_name(id, entry)?;
+    let data = fs::read(dir.join(&entry.name)).map_err(|error| unreadable(id, entry, error))?;
+    check_file(id, entry, data.len() as u64, hex(&Sha256::digest(&data)))?;
+    Ok(data)
+}
+
+fn check_listed_name(id: &str, entry: &ManifestFile) -> Result<(), StoreError> {
+    check_file_name(&entry.name).map_err(|error| StoreError::corrupt(id, format!("{MANIFEST_FILE}: {error}")))
+}
+
+fn unreadable(id: &str, entry: &ManifestFile, error: std::io::Error) -> StoreError {
+    StoreError::corrupt(id, format!("file {}: cannot be read: {error}", entry.name))
+}
+
+/// Refuses a file whose size or digest differs from its manifest entry.
+fn check_file(id: &str, entry: &ManifestFile, size: u64, actual: String) -> Result<(), StoreError> {
     if size != entry.size {
         let kind = if size < entry.size { "truncated" } else { "too long" };
         let problem = format!(
@@ -410,7 +446,6 @@ fn read_verified_file(id: &str, dir: &Path, entry: &ManifestFile) -> Result<Vec<
         );
         return Err(StoreError::corrupt(id, problem));
     }
-    let actual = hex(&Sha256::digest(&data));
     if actual != entry.sha256 {
         let problem = format!(
             "file {}: sha256 is {actual}, manifest says {} (altered)",
@@ -418,7 +453,25 @@ fn read_verified_file(id: &str, dir: &Path, entry: &ManifestFile) -> Result<Vec<
         );
         return Err(StoreError::corrupt(id, problem));
     }
-    Ok(data)
+    Ok(())
+}
+
+/// Refuses a checkpoint whose files' total or concatenated digest differs from its manifest.
+fn check_whole(id: &str, manifest: &Manifest, total: u64, actual: String) -> Result<(), StoreError> {
+    if total != manifest.size {
+        return Err(StoreError::corrupt(
+            id,
+            format!("files hold {total} bytes, manifest.size says {}", manifest.size),
+        ));
+    }
+    if actual != manifest.sha256 {
+        let problem = format!(
+            "checkpoint sha256 is {actual}, manifest.sha256 says {}",
+            manifest.sha256
+        );
+        return Err(StoreError::corrupt(id, problem));
+    }
+    Ok(())
 }
 
 /// The sequence number a checkpoint id starts with (`000042-...`).

@@ -3,6 +3,7 @@
 //! directory (so a restarted coordinator carries on), the checkpoint RPCs backed by the checkpoint store,
 //! and the evaluation phase, whose units the actors evaluate.
 
+pub mod checkpoint_stream;
 pub mod eval_phase;
 pub mod eval_pool;
 pub mod plan;

@@ -1,10 +1,9 @@
-//! The phase pipeline of a run config: oracle PPO, then DAgger distillation, then evaluation. The
-//! coordinator reads only the run's name and schedule; the roles read the rest of the same TOML.
+//! The phase pipeline of a run config: oracle PPO, then DAgger distillation, then evaluation, from the
+//! run's name, schedule and `[evaluation]` table.
 
 use hover_actor::eval::EvalPhaseConfig;
-use hover_core::schedule::Schedule;
+use hover_config::{RunConfig, RunConfigError};
 use hover_proto::PhaseKind;
-use serde::Deserialize;
 
 use super::RuntimeError;
 
@@ -33,34 +32,24 @@ pub struct RunPlan {
     pub evaluation: EvalPhaseConfig,
 }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-struct PipelineView {
-    name: Option<String>,
-    schedule: Schedule,
-    evaluation: EvalPhaseConfig,
+/// The error of a refused run config, naming `file` and the field.
+pub(super) fn refused(file: &str, error: RunConfigError) -> RuntimeError {
+    match error {
+        RunConfigError::Config { file, message } => RuntimeError::Config { file, message },
+        other => RuntimeError::Config {
+            file: file.to_string(),
+            message: other.to_string(),
+        },
+    }
 }
 
 impl RunPlan {
-    /// The pipeline of run config `text` (from `file`).
+    /// The pipeline of run config `text` (from `file`), which is checked whole as every role reads it.
     pub fn from_toml(text: &str, file: &str) -> Result<RunPlan, RuntimeError> {
-        let view: PipelineView = toml::from_str(text).map_err(|e| RuntimeError::Config {
-            file: file.to_string(),
-            message: e.to_string(),
-        })?;
-        let s = &view.schedule;
-        for (field, minutes) in [
-            ("oracle_minutes", s.oracle_minutes),
-            ("distill_minutes", s.distill_minutes),
-        ] {
-            if !(minutes.is_finite() && minutes >= 0.0) {
-                return Err(RuntimeError::Config {
-                    file: file.to_string(),
-                    message: format!("schedule.{field} = {minutes} must be finite and non-negative"),
-                });
-            }
-        }
-        view.evaluation
+        let config = RunConfig::parse(text, file, &[]).map_err(|e| refused(file, e))?;
+        let s = &config.schedule;
+        config
+            .evaluation
             .eval_config(&Default::default())
             .map_err(|e| RuntimeError::Config {
                 file: file.to_string(),
@@ -68,7 +57,7 @@ impl RunPlan {
             })?;
         let names = |list: &[&str]| list.iter().map(|s| s.to_string()).collect();
         Ok(RunPlan {
-            name: view.name.unwrap_or_else(|| "hover".into()),
+            name: config.name.clone(),
             phases: vec![
                 PhasePlan {
                     name: "oracle".into(),
@@ -93,7 +82,7 @@ impl RunPlan {
                 },
             ],
             config_toml: text.to_string(),
-            evaluation: view.evaluation,
+            evaluation: config.evaluation.clone(),
         })
     }
 }

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use hover_actor::role::{env_spec, RolloutConfig};
+use hover_config::RunConfig;
 use hover_core::overrides::{apply_override, apply_overrides};
 use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
@@ -71,6 +72,7 @@ pub fn resolve_run_config(
         let text = std::fs::read_to_string(&saved).map_err(io(&saved))?;
         let file = saved.display().to_string();
         refuse_changes(&text, &file, overrides)?;
+        validate(&text, &file, &[])?;
         return Ok(ResolvedConfig { text, file, new: false });
     }
     let text = match config {
@@ -78,8 +80,17 @@ pub fn resolve_run_config(
         None => String::new(),
     };
     let file = config.map_or("<defaults>".into(), |p| p.display().to_string());
+    validate(&text, &file, overrides)?;
     let text = with_overrides(&text, &file, overrides)?;
     Ok(ResolvedConfig { text, file, new: true })
+}
+
+/// Checks the whole run config as every role will read it (the learner's `[ppo]` and `[dagger]`
+/// included), so that a config is refused here, naming its field, before it is saved with the run.
+fn validate(text: &str, file: &str, overrides: &[String]) -> Result<(), RuntimeError> {
+    RunConfig::parse(text, file, overrides)
+        .map(|_| ())
+        .map_err(|error| super::plan::refused(file, error))
 }
 
 /// `text` with `overrides` applied, checked as the coordinator reads a run config; `text` itself when
@@ -131,16 +142,13 @@ fn parse_table(text: &str, file: &str) -> Result<toml::Table, RuntimeError> {
     })
 }
 
-/// The defaults of the run config's tables that the coordinator reads (motions, schedule, env), which a
-/// dotted override of one of their fields merges into. The learner's own tables (`ppo`, `dagger`) fill
-/// in their defaults field by field when it parses them.
+/// The defaults of every table of the run config, which a dotted override of one field merges into.
 fn defaults_table() -> toml::Table {
-    toml::Table::try_from(RolloutConfig::default()).unwrap_or_default()
+    toml::Table::try_from(RunConfig::default()).unwrap_or_default()
 }
 
-/// What the coordinator reads of a run config, as a check of overrides: the phase pipeline and the
-/// rollout (environment, motions, schedule) with its environment spec. The learner's tables (`ppo`,
-/// `dagger`) are checked by the learner when it joins.
+/// A run config with overrides applied, checked as every role reads it, with the phase pipeline and
+/// the environment spec the coordinator derives from it.
 fn check_run_config(table: &toml::Table) -> Result<(), String> {
     let rollout: RolloutConfig = toml::Value::Table(table.clone())
         .try_into()
@@ -225,7 +233,17 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
 async fn pipeline(run: Arc<Run>) {
     loop {
         tokio::time::sleep(Duration::from_millis(200)).await;
-        match run.tick() {
+        // A tick may write and sync the run state: off the async workers.
+        let ticked = run.clone();
+        let tick = tokio::task::spawn_blocking(move || ticked.tick())
+            .await
+            .unwrap_or_else(|e| {
+                Err(RuntimeError::Io {
+                    path: "pipeline tick".into(),
+                    source: std::io::Error::other(e.to_string()),
+                })
+            });
+        match tick {
             Ok(true) => {
                 let run = run.clone();
                 tokio::task::spawn_blocking(move || {

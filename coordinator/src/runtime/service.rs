@@ -8,26 +8,23 @@ use bytes::Bytes;
 use hover_proto::coordinator_server::Coordinator;
 use hover_proto::env_spec::check_env_spec;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{reassemble, split, unpack_checkpoint_files};
 use hover_proto::{
-    CheckpointChunk, CheckpointHeader, CheckpointMeta, ClaimEvaluationReply, ClaimEvaluationRequest,
-    ControlPhaseRequest, EnvSpec, HeartbeatReply, HeartbeatRequest, ListCheckpointsReply, ListCheckpointsRequest,
-    PhaseControl, PhaseKind, PullCheckpointRequest, RegisterReply, RegisterRequest, Role, RunConfigReply,
-    RunConfigRequest, RunState, RunStatus, StatusReply, StatusRequest, SubmitEvaluationReply, SubmitEvaluationRequest,
-    UploadCheckpointReply, WatchRunRequest,
+    CheckpointChunk, CheckpointMeta, ClaimEvaluationReply, ClaimEvaluationRequest, ControlPhaseRequest, EnvSpec,
+    HeartbeatReply, HeartbeatRequest, ListCheckpointsReply, ListCheckpointsRequest, PhaseControl, PhaseKind,
+    PullCheckpointRequest, RegisterReply, RegisterRequest, Role, RunConfigReply, RunConfigRequest, RunState, RunStatus,
+    StatusReply, StatusRequest, SubmitEvaluationReply, SubmitEvaluationRequest, UploadCheckpointReply, WatchRunRequest,
 };
 use tokio::sync::watch;
 use tokio_stream::wrappers::WatchStream;
 use tonic::codegen::BoxStream;
 use tonic::{Request, Response, Status, Streaming};
 
+use super::checkpoint_stream;
 use super::eval_pool::{EvalPool, PoolError, Submitted};
 use super::registry::Registry;
 use super::{PersistedRun, RunPlan, RuntimeError};
 use crate::checkpoints::{CheckpointRequest, CheckpointStore, StoreError};
 
-/// Largest checkpoint accepted in an upload (bytes).
-const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
 /// How long an actor waits before asking again when no evaluation unit is free.
 const EVALUATION_RETRY_MS: u32 = 250;
 
@@ -166,6 +163,7 @@ impl Run {
         let mut changed = false;
         if running {
             inner.state.phase_running_s += elapsed;
+            inner.state.run_running_s += elapsed;
             if phase.minutes > 0.0 && inner.state.phase_running_s >= phase.minutes * 60.0 && !inner.state.end_requested
             {
                 tracing::info!(phase = %phase.name, minutes = phase.minutes, "phase reached its time limit");
@@ -347,6 +345,19 @@ impl Run {
         meta: &CheckpointMeta,
         files: &[(String, Bytes)],
     ) -> Result<CheckpointMeta, StoreError> {
+        let readers = files
+            .iter()
+            .map(|(name, data)| (name.clone(), Box::new(data.as_ref()) as Box<dyn std::io::Read + '_>))
+            .collect();
+        self.store_checkpoint_from(meta, readers)
+    }
+
+    /// Stores a checkpoint whose files are read from `files`, in order (streamed to the store's disk).
+    pub fn store_checkpoint_from(
+        &self,
+        meta: &CheckpointMeta,
+        files: Vec<(String, Box<dyn std::io::Read + '_>)>,
+    ) -> Result<CheckpointMeta, StoreError> {
         let request = CheckpointRequest {
             run: if meta.run.is_empty() {
                 self.plan.name.clone()
@@ -357,8 +368,7 @@ impl Run {
             iteration: meta.iteration,
             phase_end: meta.phase_end,
         };
-        let borrowed: Vec<(&str, &[u8])> = files.iter().map(|(n, d)| (n.as_str(), d.as_ref())).collect();
-        let manifest = self.store.write(&request, &borrowed)?;
+        let manifest = self.store.write_from_readers(&request, files)?;
         tracing::info!(
             checkpoint = %manifest.id,
             phase = %manifest.phase,
@@ -370,7 +380,7 @@ impl Run {
     }
 }
 
-fn store_status(error: StoreError) -> Status {
+pub(super) fn store_status(error: StoreError) -> Status {
     match error {
         StoreError::NotFound { .. } => Status::not_found(error.to_string()),
         StoreError::Corrupt { .. } => Status::data_loss(error.to_string()),
@@ -465,24 +475,7 @@ impl Coordinator for CoordinatorService {
         &self,
         request: Request<Streaming<CheckpointChunk>>,
     ) -> Result<Response<UploadCheckpointReply>, Status> {
-        let done = reassemble::<CheckpointChunk, _>(request.into_inner(), MAX_CHECKPOINT_BYTES).await?;
-        let files = unpack_checkpoint_files(&done.header, &done.payload)?;
-        let meta = done
-            .header
-            .meta
-            .clone()
-            .ok_or_else(|| Status::invalid_argument("header.meta: missing"))?;
-        let run = self.run.clone();
-        let stored = tokio::task::spawn_blocking(move || {
-            let stored = run.store_checkpoint(&meta, &files).map_err(store_status)?;
-            if stored.phase_end {
-                run.phase_finished(&stored.phase)
-                    .map_err(|e| Status::internal(e.to_string()))?;
-            }
-            Ok::<_, Status>(stored)
-        })
-        .await
-        .map_err(|e| Status::internal(e.to_string()))??;
+        let stored = checkpoint_stream::receive(self.run.clone(), request.into_inner()).await?;
         Ok(Response::new(UploadCheckpointReply { stored: Some(stored) }))
     }
 
@@ -517,28 +510,24 @@ impl Coordinator for CoordinatorService {
         } else {
             id
         };
-        // Reading verifies every file and the whole checkpoint: a damaged one is refused, never sent.
-        let checkpoint = store.read(&id).map_err(store_status)?;
-        let payload = Bytes::from(checkpoint.payload());
-        let header = CheckpointHeader {
-            meta: Some(CheckpointMeta::from(&checkpoint.manifest)),
-            total_size: payload.len() as u64,
-        };
-        let frames: Vec<CheckpointChunk> = split(header, payload, self.run.limits.chunk_payload_bytes()).collect();
-        Ok(Response::new(Box::pin(tokio_stream::iter(frames.into_iter().map(Ok)))))
+        let frames = checkpoint_stream::send(self.run.clone(), id, self.run.limits.chunk_payload_bytes()).await?;
+        Ok(Response::new(frames))
     }
 
     async fn control_phase(&self, request: Request<ControlPhaseRequest>) -> Result<Response<RunState>, Status> {
         let action = request.into_inner().action();
-        self.run.control(action).map(Response::new)
+        let run = self.run.clone();
+        off_the_workers(move || run.control(action)).await.map(Response::new)
     }
 
     async fn claim_evaluation(
         &self,
         request: Request<ClaimEvaluationRequest>,
     ) -> Result<Response<ClaimEvaluationReply>, Status> {
-        self.run
-            .claim_evaluation(&request.into_inner().assigned_id)
+        let run = self.run.clone();
+        let assigned_id = request.into_inner().assigned_id;
+        off_the_workers(move || run.claim_evaluation(&assigned_id))
+            .await
             .map(Response::new)
     }
 
@@ -546,7 +535,9 @@ impl Coordinator for CoordinatorService {
         &self,
         request: Request<SubmitEvaluationRequest>,
     ) -> Result<Response<SubmitEvaluationReply>, Status> {
-        let (reply, complete) = self.run.submit_evaluation(&request.into_inner())?;
+        let run = self.run.clone();
+        let request = request.into_inner();
+        let (reply, complete) = off_the_workers(move || run.submit_evaluation(&request)).await?;
         if let Some(pool) = complete {
             let run = self.run.clone();
             tokio::task::spawn_blocking(move || {
@@ -557,4 +548,14 @@ impl Coordinator for CoordinatorService {
         }
         Ok(Response::new(reply))
     }
+}
+
+/// Runs `work` on a blocking thread: what changes the run state writes and syncs `run_state.json`
+/// under the run's lock, which must not stall the async workers that serve every other call.
+pub(super) async fn off_the_workers<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, Status> + Send + 'static,
+) -> Result<T, Status> {
+    tokio::task::spawn_blocking(work)
+        .await
+        .map_err(|e| Status::internal(e.to_string()))?
 }

@@ -22,6 +22,10 @@ pub struct PersistedRun {
     pub phase_iteration: u64,
     /// Seconds the phase has been running, over all coordinator lifetimes.
     pub phase_running_s: f64,
+    /// Seconds the run has been running, over all phases and coordinator lifetimes (absent in run
+    /// states written before it was kept: counted from the restart).
+    #[serde(default)]
+    pub run_running_s: f64,
     pub end_requested: bool,
     pub message: String,
 }
@@ -35,6 +39,7 @@ impl PersistedRun {
             phase_index: 0,
             phase_iteration: 0,
             phase_running_s: 0.0,
+            run_running_s: 0.0,
             end_requested: false,
             message: String::new(),
         }
@@ -98,8 +103,11 @@ impl PersistedRun {
                 target_iterations: p.target_iterations,
                 required_observations: p.observations.clone(),
                 end_requested: self.end_requested,
+                running_seconds: self.phase_running_s,
+                time_limit_seconds: p.minutes * 60.0,
             }),
             message: self.message.clone(),
+            running_seconds: self.run_running_s,
         }
     }
 }

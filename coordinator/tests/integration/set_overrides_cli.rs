@@ -66,6 +66,29 @@ fn serve_refuses_a_value_of_the_wrong_type_naming_its_key() {
     assert!(!dir.path().join("config.toml").exists(), "a refused config was saved");
 }
 
+/// The learner's tables are checked at `serve` too: before, such a config was saved, the run failed only
+/// when the learner joined, and the resumed run then refused the fix.
+#[test]
+fn regression_serve_refuses_a_bad_ppo_table_before_saving_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("bad_ppo.toml");
+    std::fs::write(&config, "[ppo]\nlearning_rate = -0.001\n").unwrap();
+    let run_dir = dir.path().join("run");
+    let output = serve(&run_dir, &[]).arg("--config").arg(&config).output().unwrap();
+    assert!(!output.status.success());
+    let message = stderr(&output);
+    assert!(message.contains("bad_ppo.toml"), "{message}");
+    assert!(message.contains("learning_rate"), "{message}");
+    assert!(!run_dir.join("config.toml").exists(), "a refused config was saved");
+
+    let output = serve(&run_dir, &["dagger.num_mini_batches=0"]).output().unwrap();
+    assert!(!output.status.success());
+    let message = stderr(&output);
+    assert!(message.contains("--set dagger.num_mini_batches=0"), "{message}");
+    assert!(message.contains("num_mini_batches"), "{message}");
+    assert!(!run_dir.join("config.toml").exists(), "a refused config was saved");
+}
+
 #[test]
 fn serve_refuses_an_unknown_key_naming_it() {
     let dir = tempfile::tempdir().unwrap();

@@ -25,6 +25,6 @@ pub use human::HumanMotion;
 pub use import::{import_file, ImportOptions, SourceFormat};
 pub use library::MotionLibrary;
 pub use mapping::SkeletonMapping;
-pub use npz::{read_library, write_library};
+pub use npz::{read_library, read_library_bytes, write_library};
 pub use retarget::{retarget, retarget_detailed, RetargetConfig, Retargeted};
 pub use source::MotionSource;

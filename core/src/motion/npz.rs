@@ -43,7 +43,7 @@ pub fn write_library(path: &Path, model: &RobotModel, library: &MotionLibrary) -
 /// Reads and validates a library written by [`write_library`] (or by Python with the same keys).
 pub fn read_library(path: &Path, model: &RobotModel) -> Result<MotionLibrary, MotionError> {
     let bytes = std::fs::read(path).map_err(|e| MotionError::io(path, e))?;
-    read_library_from(&bytes, model, &path.display().to_string())
+    read_library_bytes(&bytes, model, &path.display().to_string())
 }
 
 fn write_library_to<W: Write + std::io::Seek>(
@@ -234,7 +234,8 @@ fn read_members(bytes: &[u8], file: &str) -> Result<Members, MotionError> {
     })
 }
 
-fn read_library_from(bytes: &[u8], model: &RobotModel, file: &str) -> Result<MotionLibrary, MotionError> {
+/// Reads and validates a library from the bytes of an `.npz` file; `file` names it in errors.
+pub fn read_library_bytes(bytes: &[u8], model: &RobotModel, file: &str) -> Result<MotionLibrary, MotionError> {
     let mut m = read_members(bytes, file)?;
     let err = |message: String| MotionError::format(file, message);
     let version = m.ints("format_version", &[Some(1)])?[0];
@@ -326,7 +327,7 @@ mod tests {
             clamped_frames: 3,
         });
         library.push(clip).unwrap();
-        let back = read_library_from(&to_bytes(&model, &library), &model, "lib.npz").unwrap();
+        let back = read_library_bytes(&to_bytes(&model, &library), &model, "lib.npz").unwrap();
         assert_eq!(back.len(), library.len());
         for (a, b) in library.clips().iter().zip(back.clips()) {
             assert_eq!(a.name, b.name);
@@ -394,7 +395,7 @@ mod tests {
             (b"".to_vec(), "not an npz"),
         ];
         for (bytes, expected) in cases {
-            let err = read_library_from(&bytes, &model, "lib.npz").unwrap_err().to_string();
+            let err = read_library_bytes(&bytes, &model, "lib.npz").unwrap_err().to_string();
             assert!(err.starts_with("lib.npz: "), "{err}");
             assert!(err.contains(expected), "{err} (expected '{expected}')");
         }
@@ -413,7 +414,7 @@ mod tests {
             zip.write_all(&a.to_bytes()).unwrap();
         }
         let bytes = zip.finish().unwrap().into_inner();
-        let back = read_library_from(&bytes, &model, "c.npz").unwrap();
+        let back = read_library_bytes(&bytes, &model, "c.npz").unwrap();
         assert_eq!(back.clips()[0].frames(), library.clips()[0].frames());
     }
 }

@@ -43,9 +43,13 @@ fn mask_bits(k: usize) -> Vec<bool> {
 }
 
 fn recording(model: &RobotModel) -> Vec<u8> {
+    recording_with(model, true)
+}
+
+fn recording_with(model: &RobotModel, compress: bool) -> Vec<u8> {
     let options = RecorderOptions {
         scene_interval: 0.099,
-        compress: true,
+        compress,
         chunk_size: 4096,
     };
     let mut recorder = McapRecorder::new(Cursor::new(Vec::new()), model, mask_names(), options).unwrap();
@@ -140,6 +144,30 @@ fn a_corrupted_byte_anywhere_fails_the_read() {
     let mut truncated = bytes.clone();
     truncated.truncate(bytes.len() - 100);
     assert!(verify_recording(&truncated).is_err());
+}
+
+/// Found by `hover-fuzz`: in an uncompressed chunk, a record that claims more bytes than the chunk
+/// holds made the `mcap` reader subtract past zero and panic.
+#[test]
+fn regression_a_record_longer_than_its_chunk_is_an_error_not_a_panic() {
+    let model = RobotModel::h1();
+    let mut bytes = recording_with(&model, false);
+    let u64_at = |bytes: &[u8], at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+    // Records after the 8-byte magic: opcode (1 byte), length (8), body. 0x06 is a chunk.
+    let mut at = 8;
+    while bytes[at] != 0x06 {
+        at += 9 + u64_at(&bytes, at + 1);
+    }
+    // The chunk's body: start and end times, uncompressed size (8 each), CRC (4), the compression's
+    // name (a 4-byte length and the name), the records' length (8), then the records.
+    let body = at + 9;
+    let name_len = u32::from_le_bytes(bytes[body + 28..body + 32].try_into().unwrap()) as usize;
+    let records_len = u64_at(&bytes, body + 32 + name_len);
+    let first_record = body + 32 + name_len + 8;
+    bytes[body + 24..body + 28].copy_from_slice(&0u32.to_le_bytes()); // no CRC to stop at first
+    bytes[first_record + 1..first_record + 9].copy_from_slice(&(records_len as u64 + 16).to_le_bytes());
+    let error = verify_recording(&bytes).unwrap_err();
+    assert!(error.to_string().starts_with("MCAP"), "{error}");
 }
 
 /// World pose of `frame` from one FrameTransforms message, chaining parent transforms up to the world.

@@ -1,6 +1,7 @@
 //! Config defaults are HOVER's settings; unknown fields and out-of-range values are rejected by name.
 
-use hover_learner::{DaggerConfig, DeviceChoice, LearnerError, LearningRateSchedule, PpoConfig};
+use hover_learner::config::FieldError;
+use hover_learner::{DaggerConfig, DeviceChoice, LearnerError, LearningRateSchedule, PpoConfig, ResolveDevice};
 
 #[test]
 fn ppo_defaults_are_the_hover_settings() {
@@ -85,7 +86,7 @@ fn out_of_range_values_name_their_field() {
     ];
     for (config, field) in cases {
         match config.validate() {
-            Err(LearnerError::Config { field: found, .. }) => assert_eq!(found, field),
+            Err(FieldError { field: found, .. }) => assert_eq!(found, field),
             other => panic!("{field}: {other:?}"),
         }
     }
@@ -95,7 +96,7 @@ fn out_of_range_values_name_their_field() {
     };
     assert!(matches!(
         dagger.validate(),
-        Err(LearnerError::Config {
+        Err(FieldError {
             field: "max_grad_norm",
             ..
         })

@@ -4,46 +4,7 @@
 use std::process::Command;
 use std::time::Duration;
 
-use bytes::Bytes;
-use hover_proto::auth::AttachBearer;
-use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{sha256_hex, split};
-use hover_proto::transport;
-use hover_proto::{CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta};
-use hover_tests::{binary, wait_for, LocalRun, TINY_CONFIG, TOKEN};
-
-async fn upload(address: &str, iteration: u64, files: &[(&str, Vec<u8>)]) -> CheckpointMeta {
-    let channel = transport::connect(address, None, Duration::from_secs(5)).await.unwrap();
-    let mut client =
-        transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), MessageLimits::default());
-    let meta = CheckpointMeta {
-        run: "tiny".into(),
-        phase: "oracle".into(),
-        iteration,
-        files: files
-            .iter()
-            .map(|(name, data)| CheckpointFile {
-                name: name.to_string(),
-                size: data.len() as u64,
-                sha256: sha256_hex(data),
-            })
-            .collect(),
-        ..Default::default()
-    };
-    let payload = Bytes::from(files.iter().flat_map(|(_, d)| d.clone()).collect::<Vec<u8>>());
-    let header = CheckpointHeader {
-        meta: Some(meta),
-        total_size: payload.len() as u64,
-    };
-    let frames: Vec<CheckpointChunk> = split(header, payload, 64 * 1024).collect();
-    client
-        .upload_checkpoint(tokio_stream::iter(frames))
-        .await
-        .unwrap()
-        .into_inner()
-        .stored
-        .unwrap()
-}
+use hover_tests::{binary, upload_checkpoint as upload, wait_for, LocalRun, TINY_CONFIG, TOKEN};
 
 fn pull(address: &str, id: &str, out: &std::path::Path) -> std::process::Output {
     Command::new(binary("hover"))

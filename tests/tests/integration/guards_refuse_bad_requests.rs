@@ -4,55 +4,12 @@
 
 use std::time::Duration;
 
-use hover_actor::role::{env_spec, RolloutConfig};
-use hover_core::robot::RobotModel;
 use hover_proto::auth::AttachBearer;
 use hover_proto::limits::MessageLimits;
 use hover_proto::transport;
-use hover_proto::{EnvSpec, RegisterRequest, Role, StatusRequest, Tensor, TrajectoryChunk};
-use hover_tests::{phase_name, wait_for, LocalRun, TINY_CONFIG, TOKEN};
+use hover_proto::{RegisterRequest, Role, StatusRequest};
+use hover_tests::{oracle_chunk, phase_name, tiny_env_spec, wait_for, LocalRun, TINY_CONFIG, TOKEN};
 use tonic::Code;
-
-fn spec() -> EnvSpec {
-    let config = RolloutConfig::from_toml(TINY_CONFIG).unwrap();
-    env_spec(&RobotModel::h1(), &config.env).unwrap()
-}
-
-/// A well-formed oracle chunk of zeros (T = 4, N = 1) from `version`.
-fn chunk(spec: &EnvSpec, version: u64, epoch: u64) -> TrajectoryChunk {
-    let (t, n, a) = (4u32, 1u32, spec.action_size);
-    let zeros = |name: &str, shape: &[u32]| {
-        Tensor::from_f32(name, shape, &vec![0.0; shape.iter().product::<u32>() as usize]).unwrap()
-    };
-    let ones = |name: &str, shape: &[u32]| {
-        Tensor::from_f32(name, shape, &vec![1.0; shape.iter().product::<u32>() as usize]).unwrap()
-    };
-    let size = |name: &str| spec.observation(name).unwrap().size;
-    TrajectoryChunk {
-        actor_id: "guard-test".into(),
-        policy_version: version,
-        epoch,
-        steps: t,
-        envs: n,
-        observations: vec![
-            zeros("teacher", &[t, n, size("teacher")]),
-            zeros("critic", &[t, n, size("critic")]),
-        ],
-        bootstrap_observations: vec![
-            zeros("teacher", &[n, size("teacher")]),
-            zeros("critic", &[n, size("critic")]),
-        ],
-        actions: Some(zeros("actions", &[t, n, a])),
-        log_probs: Some(zeros("log_probs", &[t, n])),
-        action_means: Some(zeros("action_means", &[t, n, a])),
-        action_stds: Some(ones("action_stds", &[t, n, a])),
-        rewards: Some(zeros("rewards", &[t, n])),
-        terminated: vec![0; (t * n) as usize].into(),
-        truncated: vec![0; (t * n) as usize].into(),
-        final_observations: vec![zeros("critic", &[0, size("critic")])],
-        ..Default::default()
-    }
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn running_roles_refuse_bad_requests_with_clear_errors() {
@@ -91,7 +48,7 @@ async fn running_roles_refuse_bad_requests_with_clear_errors() {
 
     let mut client = transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), limits);
     // A mismatched spec: another robot name and one action fewer; the refusal names both fields.
-    let mut other = spec();
+    let mut other = tiny_env_spec();
     other.robot_name = "g1".into();
     other.action_size -= 1;
     let refused = client
@@ -115,7 +72,7 @@ async fn running_roles_refuse_bad_requests_with_clear_errors() {
         .register(RegisterRequest {
             role: Role::Actor as i32,
             instance_id: "x".repeat(5 * 1024 * 1024),
-            env_spec: Some(spec()),
+            env_spec: Some(tiny_env_spec()),
             advertise_address: String::new(),
         })
         .await
@@ -131,11 +88,11 @@ async fn running_roles_refuse_bad_requests_with_clear_errors() {
         .await
         .unwrap();
     let mut learner = transport::learner_client(channel, AttachBearer::new(TOKEN).unwrap(), limits);
-    let spec = spec();
-    let mut malformed = chunk(&spec, 0, epoch);
+    let spec = tiny_env_spec();
+    let mut malformed = oracle_chunk(&spec, "guard-test", 0, epoch);
     malformed.actions = None;
     malformed.sequence = 0;
-    let mut stale = chunk(&spec, 1, epoch);
+    let mut stale = oracle_chunk(&spec, "guard-test", 1, epoch);
     stale.sequence = 1;
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut acks = learner

@@ -3,6 +3,7 @@
 
 mod actor_kill_rejoins;
 mod coordinator_kill_recovers;
+mod coordinator_streams_checkpoints;
 mod corrupt_checkpoint_refused_on_pull;
 mod deploy_runs_a_checkpoint_pulled_from_a_local_run;
 mod end_to_end_run;

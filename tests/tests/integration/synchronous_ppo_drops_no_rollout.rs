@@ -1,24 +1,13 @@
 //! With synchronous PPO (the default) an actor rolls out once per policy version and waits for the
 //! next: every oracle update uses rollouts of the version it updates (policy lag 0) and no chunk is
 //! dropped as stale. Asynchronous actors ran ahead of the learner and a third of the main job's
-//! simulation was thrown away.
+//! simulation was thrown away. DAgger takes chunks of any earlier student version (its labels are
+//! recomputed on arrival), so it drops none either; it used to drop 6 % of the main job's chunks.
 
 use std::time::Duration;
 
 use hover_proto::RunStatus;
-use hover_tests::{longer_config, run_status, wait_for, LocalRun};
-
-fn oracle_curve_column(csv: &str, column: &str) -> Vec<f64> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let index = header
-        .iter()
-        .position(|c| *c == column)
-        .unwrap_or_else(|| panic!("no {column} in {header:?}"));
-    lines
-        .map(|line| line.split(',').nth(index).unwrap().parse().unwrap())
-        .collect()
-}
+use hover_tests::{curve_column, longer_config, run_status, wait_for, LocalRun};
 
 #[test]
 fn regression_synchronous_ppo_uses_every_rollout_at_policy_lag_zero() {
@@ -33,13 +22,19 @@ fn regression_synchronous_ppo_uses_every_rollout_at_policy_lag_zero() {
     let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
     assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
 
-    let csv = std::fs::read_to_string(run.dir.path().join("learner/oracle_progress.csv")).unwrap();
-    let lags = oracle_curve_column(&csv, "Perf/policy_lag");
-    assert_eq!(lags.len(), 12, "{csv}");
+    let oracle = run.dir.path().join("learner/oracle_progress.csv");
+    let lags = curve_column(&oracle, "Perf/policy_lag");
+    assert_eq!(lags.len(), 12, "{lags:?}");
     assert!(
         lags.iter().all(|&lag| lag == 0.0),
-        "an update used an older version's rollout:\n{csv}"
+        "an update used an older version's rollout: {lags:?}"
     );
-    let stale = oracle_curve_column(&csv, "Perf/stale_chunks");
-    assert!(stale.iter().all(|&s| s == 0.0), "chunks were dropped as stale:\n{csv}");
+    for phase in ["oracle", "distill"] {
+        let curve = run.dir.path().join(format!("learner/{phase}_progress.csv"));
+        let stale = curve_column(&curve, "Perf/stale_chunks");
+        assert!(
+            stale.iter().all(|&s| s == 0.0),
+            "{phase}: chunks were dropped as stale: {stale:?}"
+        );
+    }
 }

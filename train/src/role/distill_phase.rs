@@ -22,6 +22,7 @@ impl PhaseLearner for StudentLearner {
     const NETWORK: &'static str = "student";
     const CURVE: &'static str = "distill";
     const COLUMNS: &'static [&'static str] = &["Loss/distillation", "Loss/learning_rate"];
+    const ON_POLICY: bool = false;
 
     fn requirements() -> TrajectoryRequirements {
         TrajectoryRequirements {

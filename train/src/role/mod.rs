@@ -76,6 +76,8 @@ pub enum RoleError {
     #[error(transparent)]
     Train(#[from] TrainError),
     #[error(transparent)]
+    RunConfig(#[from] hover_config::RunConfigError),
+    #[error(transparent)]
     Learner(#[from] hover_learner::LearnerError),
     #[error(transparent)]
     Checkpoint(#[from] hover_learner::CheckpointError),

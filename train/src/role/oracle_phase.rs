@@ -22,6 +22,7 @@ impl PhaseLearner for OracleLearner {
         "Loss/learning_rate",
         "Policy/mean_noise_std",
     ];
+    const ON_POLICY: bool = true;
 
     fn requirements() -> TrajectoryRequirements {
         TrajectoryRequirements {

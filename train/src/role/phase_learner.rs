@@ -18,6 +18,10 @@ pub trait PhaseLearner: Sized {
     /// The columns of this learner's own values, between the episode means and the throughput columns
     /// every curve has.
     const COLUMNS: &'static [&'static str];
+    /// Whether an update needs rollouts of the policy it updates: chunks of versions more than
+    /// `--max-policy-lag` behind are then dropped. DAgger's labels are recomputed on arrival, so its
+    /// chunks of any earlier version of this learner are used.
+    const ON_POLICY: bool;
 
     /// What the actors stream during the phase.
     fn requirements() -> TrajectoryRequirements;

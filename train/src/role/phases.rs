@@ -92,13 +92,14 @@ fn open_intake(
     context: &Context,
     epoch: u64,
     requirements: TrajectoryRequirements,
+    max_policy_lag: u64,
     chunks: &mut mpsc::Receiver<TrajectoryChunk>,
 ) {
     *context.shared.rules.lock().expect("rules lock") = IntakeRules {
         epoch,
         steps: context.config.schedule.steps_per_env as u32,
         requirements,
-        max_policy_lag: context.options.max_policy_lag,
+        max_policy_lag,
         closed: false,
     };
     while chunks.try_recv().is_ok() {}
@@ -210,6 +211,7 @@ fn gather(
     context: &Context,
     epoch: u64,
     samples: usize,
+    max_policy_lag: u64,
     chunks: &mut mpsc::Receiver<TrajectoryChunk>,
     run: &mut RunWatch,
 ) -> Option<(Vec<TrajectoryChunk>, f64)> {
@@ -228,7 +230,7 @@ fn gather(
             .block_on(async { tokio::time::timeout(Duration::from_millis(200), chunks.recv()).await });
         let Ok(Some(chunk)) = received else { continue };
         let latest = context.shared.latest_version();
-        if is_stale(chunk.policy_version, latest, context.options.max_policy_lag) {
+        if is_stale(chunk.policy_version, latest, max_policy_lag) {
             context.shared.counters.stale.fetch_add(1, Ordering::Relaxed);
             continue;
         }
@@ -317,7 +319,14 @@ fn run_phase<L: PhaseLearner>(
         .copied()
         .collect();
     let mut progress = ProgressLog::append(&context.options.out, L::CURVE, &columns)?;
-    open_intake(context, state.epoch, L::requirements(), chunks);
+    // Off-policy phases take any version this learner published; a version newer than the latest
+    // (published before a restart) stays stale.
+    let max_policy_lag = if L::ON_POLICY {
+        context.options.max_policy_lag
+    } else {
+        u64::MAX
+    };
+    open_intake(context, state.epoch, L::requirements(), max_policy_lag, chunks);
     let samples = config.env.num_envs * config.schedule.steps_per_env;
     loop {
         let version = base + learner.iteration();
@@ -346,7 +355,7 @@ fn run_phase<L: PhaseLearner>(
             return Ok(());
         }
         let started = Instant::now();
-        let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, chunks, run) else {
+        let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, max_policy_lag, chunks, run) else {
             if run.borrow().status() == RunStatus::Paused {
                 wait_for_change(context, run);
             }

@@ -5,14 +5,29 @@ use std::path::Path;
 
 use hover_actor::env::EnvConfig;
 use hover_actor::eval::EvalPhaseConfig;
+use hover_core::learning::{DaggerConfig, PpoConfig};
 pub use hover_core::motion::MotionSource;
 use hover_core::overrides::{apply_overrides, OverrideError};
 pub use hover_core::schedule::Schedule;
-use hover_learner::{DaggerConfig, PpoConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::baseline::OracleConfig;
-use crate::TrainError;
+use crate::oracle::OracleConfig;
+
+/// Why a run config was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum RunConfigError {
+    /// The file (or the defaults) is malformed or holds a value out of range.
+    #[error("{file}: {message}")]
+    Config { file: String, message: String },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    /// A `--set` override is malformed or refused.
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -46,10 +61,10 @@ impl Default for RunConfig {
 
 impl RunConfig {
     /// Reads `path` (or the defaults when `None`), applies `key=value` overrides, and validates.
-    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<RunConfig, TrainError> {
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<RunConfig, RunConfigError> {
         let (text, file) = match path {
             Some(p) => (
-                std::fs::read_to_string(p).map_err(|source| TrainError::Io {
+                std::fs::read_to_string(p).map_err(|source| RunConfigError::Io {
                     path: p.to_path_buf(),
                     source,
                 })?,
@@ -62,8 +77,8 @@ impl RunConfig {
 
     /// Parses TOML `text` (named `file` in errors), applies `key=value` overrides, and validates; an
     /// error caused by an override names it.
-    pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<RunConfig, TrainError> {
-        let in_file = |message| TrainError::Config {
+    pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<RunConfig, RunConfigError> {
+        let in_file = |message| RunConfigError::Config {
             file: file.to_string(),
             message,
         };
@@ -87,15 +102,15 @@ impl RunConfig {
             .try_into()
             .map_err(|e: toml::de::Error| e.to_string())?;
         config.validate().map_err(|e| match e {
-            TrainError::Config { message, .. } => message,
+            RunConfigError::Config { message, .. } => message,
             other => other.to_string(),
         })?;
         Ok(config)
     }
 
-    fn validate(&self) -> Result<(), TrainError> {
+    fn validate(&self) -> Result<(), RunConfigError> {
         let bad = |message: String| {
-            Err(TrainError::Config {
+            Err(RunConfigError::Config {
                 file: "run config".into(),
                 message,
             })
@@ -111,11 +126,11 @@ impl RunConfig {
                 return bad(format!("schedule.{field} = {v} must be finite and non-negative"));
             }
         }
-        self.ppo.validate().map_err(|e| TrainError::Config {
+        self.ppo.validate().map_err(|e| RunConfigError::Config {
             file: "run config".into(),
             message: format!("ppo: {e}"),
         })?;
-        self.dagger.validate().map_err(|e| TrainError::Config {
+        self.dagger.validate().map_err(|e| RunConfigError::Config {
             file: "run config".into(),
             message: format!("dagger: {e}"),
         })?;
@@ -123,8 +138,8 @@ impl RunConfig {
     }
 
     /// The resolved configuration as TOML, saved with the run.
-    pub fn to_toml(&self) -> Result<String, TrainError> {
-        toml::to_string(self).map_err(|e| TrainError::Config {
+    pub fn to_toml(&self) -> Result<String, RunConfigError> {
+        toml::to_string(self).map_err(|e| RunConfigError::Config {
             file: "run config".into(),
             message: e.to_string(),
         })
