@@ -2,7 +2,7 @@
 //! whichever of its ends comes first (iterations, or its time limit), the phase's clock, the run's
 //! clock and an estimate of when the phase ends.
 
-use hover_proto::{PhaseState, Role, RunStatus, StatusReply};
+use hover_proto::{ParticipantStats, PhaseState, Role, RunStatus, StatusReply};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Resolution of the bar: it shows a fraction, not a count.
@@ -77,6 +77,16 @@ pub fn describe_phase(phase: &PhaseState, run_seconds: f64) -> String {
     format!("{iterations} | {time} | run {} | {eta}", clock(run_seconds))
 }
 
+/// The live learner's last reported statistics (empty when none is alive).
+pub fn learner_stats(reply: &StatusReply) -> ParticipantStats {
+    reply
+        .participants
+        .iter()
+        .find(|p| p.role() == Role::Learner && p.alive)
+        .and_then(|p| p.stats.clone())
+        .unwrap_or_default()
+}
+
 /// Progress bars for a run, one per phase, fed from status replies.
 pub struct RunProgress {
     bar: Option<ProgressBar>,
@@ -103,12 +113,7 @@ impl RunProgress {
             self.bar = Some(bar);
             self.epoch = run.epoch;
         }
-        let learner = reply
-            .participants
-            .iter()
-            .find(|p| p.role() == Role::Learner && p.alive)
-            .and_then(|p| p.stats.clone())
-            .unwrap_or_default();
+        let learner = learner_stats(reply);
         let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
         let alive = reply
             .participants

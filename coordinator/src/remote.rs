@@ -15,7 +15,7 @@ use hover_proto::{
 };
 
 use crate::cli::RemoteArgs;
-use crate::progress::RunProgress;
+use crate::progress::{learner_stats, RunProgress};
 
 const MAX_CHECKPOINT_BYTES: u64 = 4 * 1024 * 1024 * 1024;
 
@@ -47,12 +47,7 @@ fn rpc_error(args: &RemoteArgs, call: &str, status: tonic::Status) -> anyhow::Er
 pub fn describe(reply: &StatusReply) -> String {
     let run = reply.run.clone().unwrap_or_default();
     let phase = run.phase.clone().unwrap_or_default();
-    let learner = reply
-        .participants
-        .iter()
-        .find(|p| p.role() == Role::Learner && p.alive)
-        .and_then(|p| p.stats.clone())
-        .unwrap_or_default();
+    let learner = learner_stats(reply);
     let gauge = |name: &str| learner.gauges.get(name).copied().unwrap_or(0.0);
     let actors: Vec<_> = reply.participants.iter().filter(|p| p.role() == Role::Actor).collect();
     let alive = actors.iter().filter(|p| p.alive).count();

@@ -11,11 +11,10 @@ use hover_core::policy::{DenseWeights, MlpPolicy, PolicyWeights};
 use hover_core::robot::{parse_urdf, RobotConfig, RobotModel};
 use hover_proto::trajectory::{validate_trajectory_chunk, TrajectoryRequirements};
 use hover_proto::transfer::{
-    checkpoint_dir_name, sha256_hex, split, unpack_checkpoint_files, Reassembled, Reassembler,
+    checkpoint_dir_name, describe_files, sha256_hex, split, unpack_checkpoint_files, Reassembled, Reassembler,
 };
 use hover_proto::v1::{
-    CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, EnvSpec, Layout, PolicyChunk, PolicyHeader,
-    TrajectoryChunk,
+    CheckpointChunk, CheckpointHeader, CheckpointMeta, EnvSpec, Layout, PolicyChunk, PolicyHeader, TrajectoryChunk,
 };
 use hover_proto::Tensor;
 use prost::Message;
@@ -515,14 +514,7 @@ fn checkpoint_frames_seeds() -> Vec<Vec<u8>> {
             iteration: 3,
             size: payload.len() as u64,
             sha256: sha256_hex(&payload),
-            files: files
-                .iter()
-                .map(|(name, data)| CheckpointFile {
-                    name: name.to_string(),
-                    size: data.len() as u64,
-                    sha256: sha256_hex(data),
-                })
-                .collect(),
+            files: describe_files(files.iter().map(|(name, data)| (*name, *data))),
             ..Default::default()
         }),
         total_size: payload.len() as u64,

@@ -10,7 +10,9 @@ use sha2::{Digest, Sha256};
 use tokio_stream::{Stream, StreamExt};
 use tonic::Status;
 
-use crate::v1::{checkpoint_chunk, policy_chunk, CheckpointChunk, CheckpointHeader, PolicyChunk, PolicyHeader};
+use crate::v1::{
+    checkpoint_chunk, policy_chunk, CheckpointChunk, CheckpointFile, CheckpointHeader, PolicyChunk, PolicyHeader,
+};
 use crate::v1::{DataChunk, TransferTrailer};
 
 /// One frame of a transfer, independent of the message type that carries it.
@@ -425,6 +427,18 @@ pub fn unpack_checkpoint_files(
             let data = payload.slice(range.start as usize..range.end as usize);
             range.check_sha256(sha256_hex(&data))?;
             Ok((range.name, data))
+        })
+        .collect()
+}
+
+/// The `meta.files` entries that declare `files`, in order: each one's name, size and sha256.
+pub fn describe_files<'a>(files: impl IntoIterator<Item = (&'a str, &'a [u8])>) -> Vec<CheckpointFile> {
+    files
+        .into_iter()
+        .map(|(name, data)| CheckpointFile {
+            name: name.to_string(),
+            size: data.len() as u64,
+            sha256: sha256_hex(data),
         })
         .collect()
 }

@@ -16,11 +16,11 @@ use std::time::{Duration, Instant};
 
 use hover_proto::auth::AttachBearer;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{reassemble, sha256_hex, split, Reassembled};
+use hover_proto::transfer::{describe_files, reassemble, split, Reassembled};
 use hover_proto::transport::{self, ClientTls};
 use hover_proto::{
-    CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, ListCheckpointsRequest, PullCheckpointRequest,
-    RunStatus, StatusReply, StatusRequest,
+    CheckpointChunk, CheckpointHeader, CheckpointMeta, ListCheckpointsRequest, PullCheckpointRequest, RunStatus,
+    StatusReply, StatusRequest,
 };
 
 pub const TOKEN: &str = "test-token";
@@ -429,14 +429,7 @@ pub async fn upload_checkpoint(address: &str, iteration: u64, files: &[(&str, Ve
         run: "tiny".into(),
         phase: "oracle".into(),
         iteration,
-        files: files
-            .iter()
-            .map(|(name, data)| CheckpointFile {
-                name: name.to_string(),
-                size: data.len() as u64,
-                sha256: sha256_hex(data),
-            })
-            .collect(),
+        files: describe_files(files.iter().map(|(name, data)| (*name, data.as_slice()))),
         ..Default::default()
     };
     let payload = bytes::Bytes::from(files.iter().flat_map(|(_, d)| d.clone()).collect::<Vec<u8>>());

@@ -1,9 +1,8 @@
 use bytes::Bytes;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{reassemble, sha256_hex, split};
+use hover_proto::transfer::{describe_files, reassemble, sha256_hex, split};
 use hover_proto::{
-    CheckpointChunk, CheckpointFile, CheckpointHeader, CheckpointMeta, GetPolicyRequest, PolicyChunk,
-    PullCheckpointRequest,
+    CheckpointChunk, CheckpointHeader, CheckpointMeta, GetPolicyRequest, PolicyChunk, PullCheckpointRequest,
 };
 use tonic::Code;
 
@@ -28,14 +27,7 @@ async fn multi_megabyte_checkpoint_round_trips_under_a_small_limit() {
         run: "run-1".to_string(),
         phase: "oracle".to_string(),
         iteration: 42,
-        files: files
-            .iter()
-            .map(|(name, data)| CheckpointFile {
-                name: name.to_string(),
-                size: data.len() as u64,
-                sha256: sha256_hex(data),
-            })
-            .collect(),
+        files: describe_files(files.iter().map(|(name, data)| (*name, data.as_slice()))),
         ..Default::default()
     };
     let whole: Bytes = [policy.as_slice(), optimizer.as_slice()].concat().into();
