@@ -400,12 +400,8 @@ pub fn list_checkpoints(address: &str) -> Vec<CheckpointMeta> {
         .build()
         .expect("a runtime");
     runtime.block_on(async {
-        let channel = transport::connect(address, None, Duration::from_secs(5))
+        coordinator_client(address)
             .await
-            .expect("the coordinator is reachable");
-        let mut client =
-            transport::coordinator_client(channel, AttachBearer::new(TOKEN).unwrap(), MessageLimits::default());
-        client
             .list_checkpoints(ListCheckpointsRequest::default())
             .await
             .expect("ListCheckpoints")
