@@ -11,7 +11,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use hover_actor::sim::{Actuator, PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig};
 use hover_core::math::DVec3;
 use hover_core::robot::RobotModel;
 use rayon::prelude::*;
@@ -221,6 +221,75 @@ fn opt(v: Option<f64>, scale: f64, decimals: usize, unit: &str) -> String {
     v.map_or("-".into(), |v| format!("{:.decimals$} {unit}", v * scale))
 }
 
+/// The step's levers (docs/simulation.md), each alone and all together, against the settings before
+/// them: speed as the median of interleaved rounds (so that a noisy neighbour slows every variant
+/// alike), and the fidelity figures of each.
+fn print_levers(
+    model: &RobotModel,
+    base: &SimConfig,
+    params: &PhysicsParams,
+    scenario: &[(&'static str, Vec<Vec<f64>>)],
+    mujoco: Option<&Value>,
+    steps: usize,
+) -> Result<()> {
+    let before = SimConfig {
+        actuator: Actuator::ImplicitMotor,
+        limit_rows: LimitRows::Always,
+        ccd: true,
+        ..base.clone()
+    };
+    let variants: Vec<(&str, SimConfig)> = vec![
+        ("before: motor rows, limit rows, CCD", before.clone()),
+        (
+            "limit rows only beyond the limit",
+            SimConfig {
+                limit_rows: LimitRows::BeyondLimit,
+                ..before.clone()
+            },
+        ),
+        (
+            "PD as implicit spring + damper",
+            SimConfig {
+                actuator: Actuator::ImplicitSpring,
+                ..before.clone()
+            },
+        ),
+        ("CCD off", SimConfig { ccd: false, ..before }),
+        ("all levers (the default)", base.clone()),
+    ];
+    const ROUNDS: usize = 5;
+    let mut samples = vec![Vec::with_capacity(ROUNDS); variants.len()];
+    for _ in 0..ROUNDS {
+        for ((_, config), speeds) in variants.iter().zip(&mut samples) {
+            speeds.push(single_world_speed(model, config, params, steps / 2)?);
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let speeds: Vec<f64> = samples.iter_mut().map(median).collect();
+    let mujoco_speed = mujoco.and_then(|m| m["steps_per_second"].as_f64());
+    println!();
+    println!(
+        "{:<38} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11}",
+        "lever (1 world, 1 thread)", "µs/step", "speedup", "÷ mujoco", "stand Δz", "stand Δxy", "wave q-mj"
+    );
+    for ((name, config), speed) in variants.iter().zip(&speeds) {
+        let f = fidelity(model, config, params, scenario, mujoco)?;
+        println!(
+            "{name:<38} {:>9.1} {:>8.2}× {:>10} {:>11} {:>11} {:>11}",
+            1e6 / speed,
+            speed / speeds[0],
+            mujoco_speed.map_or("-".to_string(), |m| format!("{:.3}", speed / m)),
+            format!("{:.1} mm", f.stand_height_drift * 1e3),
+            format!("{:.1} mm", f.stand_xy_drift * 1e3),
+            opt(f.wave_vs_mujoco_q_rms, 1.0, 3, "rad"),
+        );
+    }
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
@@ -271,6 +340,8 @@ fn main() -> Result<()> {
         );
         println!("ratio rapier/mujoco (1 thread): {:.3}", single / m);
     }
+
+    print_levers(&model, &base, &params, &scenario, mujoco.as_ref(), steps)?;
 
     println!();
     println!(

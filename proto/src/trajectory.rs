@@ -1,5 +1,5 @@
 //! Validation of trajectory chunks: every shape, byte length, flag and value is checked before the
-//! learner reads a chunk, and the error names the field at fault.
+//! learner reads a chunk, and the error names the field at fault. And a chunk's digest, its name in logs.
 
 use std::collections::HashSet;
 
@@ -69,6 +69,27 @@ impl From<TrajectoryError> for Status {
 }
 
 /// Checks `chunk` against the environment spec and the phase's requirements.
+/// A chunk's name in logs: 16 hex digits of the sha256 of its producer, epoch, sequence, policy version
+/// and sampled actions. Two chunks with the same digest are the same rollout (the actions are sampled).
+pub fn chunk_digest(chunk: &TrajectoryChunk) -> String {
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    hash.update(chunk.actor_id.as_bytes());
+    hash.update([0]);
+    for value in [
+        chunk.epoch,
+        chunk.sequence,
+        chunk.policy_version,
+        u64::from(chunk.env_offset),
+    ] {
+        hash.update(value.to_le_bytes());
+    }
+    if let Some(actions) = &chunk.actions {
+        hash.update(&actions.data);
+    }
+    hover_core::hex::encode(&hash.finalize()[..8])
+}
+
 pub fn validate_trajectory_chunk(
     chunk: &TrajectoryChunk,
     spec: &EnvSpec,

@@ -6,6 +6,7 @@
 //! The binaries are `target/<profile>/{hover, hover-learner, hover-actor, hover-deploy}`; `cargo test --workspace`
 //! builds them, and a test that cannot find one fails saying how to build it.
 
+pub mod chaos;
 pub mod interop;
 pub mod logs;
 

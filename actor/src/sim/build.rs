@@ -40,6 +40,7 @@ pub fn integration_parameters(config: &SimConfig) -> IntegrationParameters {
         num_internal_stabilization_iterations: config.stabilization_iterations,
         contact_softness: contact,
         static_contact_softness: contact,
+        max_ccd_substeps: usize::from(config.ccd),
         ..IntegrationParameters::default()
     }
 }

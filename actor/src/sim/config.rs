@@ -11,16 +11,36 @@ use super::SimError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Actuator {
-    /// Rapier's `MotorModel::ForceBased` joint motor: the PD law is a soft constraint solved inside the
-    /// velocity solver, implicit in the joint velocity, its impulse boxed to the effort limit. Stable at
-    /// any gain; the default.
+    /// Rapier's implicit joint spring and damper (`MultibodyJoint::set_spring`, the multibody's per-DoF
+    /// damping): the backward-Euler PD `τ = kp·(q* − q⁺) − kd·q̇⁺` solved exactly in the joint-space
+    /// dynamics, with no constraint row, as MuJoCo's implicitfast position actuator. A joint whose PD
+    /// torque could reach its effort in the coming step is driven by the capped motor row of
+    /// [`Actuator::ImplicitMotor`] instead, and a step in which a spring still came out above its effort
+    /// (an impact) is taken again with that joint on its motor row: the applied torque never exceeds
+    /// the effort. The default.
     #[default]
+    ImplicitSpring,
+    /// Rapier's `MotorModel::ForceBased` joint motor on every joint: the same PD law as a soft constraint
+    /// row of the velocity solver, its impulse boxed to the effort limit. Converges to the spring's law
+    /// where the PGS iterations suffice; one row per joint per step.
     ImplicitMotor,
     /// Isaac Lab's explicit actuator: `τ = clamp(kp·(q* − q) − kd·q̇, ±effort)` from the state at the
     /// start of each physics step, applied as a joint torque. Exact and simple, but explicit damping is
     /// unstable where `kd·dt` exceeds about twice a joint's effective inertia (the H1's ankles and
     /// elbows at dt = 5 ms): kept for comparison.
     ExplicitPd,
+}
+
+/// When a joint's limit constraint row is handed to rapier's solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitRows {
+    /// Only in a step that starts with the joint beyond its limit: the only steps in which rapier's row
+    /// can push (its impulse bounds are zero otherwise). Same motion, fewer rows. The default.
+    #[default]
+    BeyondLimit,
+    /// Every step, as rapier does for a joint built with limits: kept for comparison.
+    Always,
 }
 
 /// Settings of the physics engine, the same for every environment.
@@ -45,6 +65,10 @@ pub struct SimConfig {
     /// Collisions between the robot's own bodies (never between a parent and its child).
     pub self_collision: bool,
     pub actuator: Actuator,
+    pub limit_rows: LimitRows,
+    /// Rapier's continuous collision detection (sweeps of fast bodies against the ground). The ground is
+    /// a half-space, which no link can tunnel through, so it is off by default.
+    pub ccd: bool,
     /// The body whose centre of mass [`PhysicsParams::torso_com_offset`] moves.
     pub torso_body: String,
     /// Gravity along −z (m/s²).
@@ -62,7 +86,9 @@ impl Default for SimConfig {
             contact_natural_frequency: 240.0,
             contact_damping_ratio: 10.0,
             self_collision: false,
-            actuator: Actuator::ImplicitMotor,
+            actuator: Actuator::ImplicitSpring,
+            limit_rows: LimitRows::BeyondLimit,
+            ccd: false,
             torso_body: "torso_link".to_string(),
             gravity: 9.81,
         }

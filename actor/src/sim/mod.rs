@@ -13,7 +13,7 @@ mod convert;
 mod error;
 mod robot_sim;
 
-pub use config::{Actuator, PhysicsParams, SimConfig};
+pub use config::{Actuator, LimitRows, PhysicsParams, SimConfig};
 pub use error::SimError;
 pub use robot_sim::RobotSim;
 

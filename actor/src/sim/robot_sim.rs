@@ -8,25 +8,46 @@ use rapier3d::dynamics::MultibodyJoint;
 use rapier3d::prelude::*;
 
 use super::build::{self, BuiltWorld};
-use super::config::{Actuator, PhysicsParams, SimConfig};
+use super::config::{Actuator, LimitRows, PhysicsParams, SimConfig};
 use super::{contacts, convert, SimError};
 
 /// Index of the revolute degree of freedom in a multibody joint's spatial coordinates (rapier's AngX).
 const REVOLUTE_COORD: usize = 3;
 
+/// Under [`Actuator::ImplicitSpring`], a joint whose PD torque (estimated from the step's start state)
+/// plus its torque offset exceeds this fraction of the effort is driven by the capped motor row for the
+/// step. The margin covers the change of velocity within one step, which the estimate cannot see.
+const SPRING_EFFORT_FRACTION: f64 = 0.8;
+
+/// What drives a joint during the current physics step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Drive {
+    /// Rapier's implicit joint spring and per-DoF damping: the exact PD law, no constraint row.
+    Spring,
+    /// The force-based motor row, boxed to the effort (also the joint without gains: a zero box).
+    Motor,
+    /// A torque applied from outside the solver (the explicit PD).
+    External,
+}
+
 /// One environment: the robot on a flat ground, stepped by rapier.
 ///
 /// # Actuation
-/// The PD controller is, by default, rapier's `MotorModel::ForceBased` joint motor
-/// ([`Actuator::ImplicitMotor`]): a soft constraint inside the velocity solver whose impulse is boxed to
-/// `effort · dt`, so the applied torque can never exceed the effort limit, and whose damping is implicit
-/// in the end-of-step velocity, so it is stable at any gain. At convergence the constraint applies
-/// `τ = clamp(kp·(q* − q) − (kd + kp·dt)·q̇⁺, ±effort)` (q the position at the start of the step, q̇⁺
-/// the velocity at its end), which is `kp·(q* − q⁺) − kd·q̇⁺`, a backward-Euler PD. Rapier does not report
-/// the impulses of multibody motors, so [`RobotSim::applied_torques`] evaluates that law; a test holds it
-/// to the velocity change the solver produced. The explicit alternative ([`Actuator::ExplicitPd`],
-/// Isaac Lab's explicit actuator) is exact by construction but unstable for the H1's light ankles and
-/// forearms at dt = 5 ms with the RL damping (`kd·dt > 2·I`); see docs/simulation.md.
+/// Both implicit actuators apply the backward-Euler PD `τ = kp·(q* − q) − (kd + kp·dt)·q̇⁺` (q the
+/// position at the start of the step, q̇⁺ the velocity at its end), which is `kp·(q* − q⁺) − kd·q̇⁺`,
+/// stable at any gain and never above the effort. By default ([`Actuator::ImplicitSpring`]) it is
+/// rapier's implicit joint spring and damper, exact and without a constraint row; a joint that may
+/// saturate in the coming step takes rapier's `MotorModel::ForceBased` motor row instead, whose impulse
+/// is boxed to `effort · dt` ([`Actuator::ImplicitMotor`] uses that row on every joint). Rapier reports
+/// neither, so [`RobotSim::applied_torques`] evaluates the law; a test holds it to the velocity change
+/// the solver produced. The explicit alternative ([`Actuator::ExplicitPd`], Isaac Lab's explicit
+/// actuator) is exact by construction but unstable for the H1's light ankles and forearms at dt = 5 ms
+/// with the RL damping (`kd·dt > 2·I`); see docs/simulation.md.
+///
+/// A joint's limit row is emitted only in a step that starts with the joint beyond its limit: rapier's
+/// limit row has zero impulse bounds otherwise, so the other rows would cost a dense solve each for
+/// nothing. The multibody's passive damping is the URDF's (zero), not rapier's default 0.1 N·m·s/rad on
+/// every angular degree of freedom, the floating base's included.
 pub struct RobotSim {
     model: RobotModel,
     config: SimConfig,
@@ -42,6 +63,8 @@ pub struct RobotSim {
     damping: Vec<f64>,
     targets: Vec<f64>,
     torques: Vec<f64>,
+    drives: Vec<Drive>,
+    retaken_steps: u64,
     /// Joint positions and velocities at the start of the current physics step (reused buffers).
     q_before: Vec<f64>,
     qd_before: Vec<f64>,
@@ -95,6 +118,8 @@ impl RobotSim {
             damping: vec![0.0; n],
             targets: model.default_q(),
             torques: vec![0.0; n],
+            drives: vec![Drive::Motor; n],
+            retaken_steps: 0,
             q_before: vec![0.0; n],
             qd_before: vec![0.0; n],
             torque_offsets: vec![0.0; n],
@@ -191,6 +216,8 @@ impl RobotSim {
             v[self.dofs[j]] = qd as Real;
         }
         self.torques.fill(0.0);
+        // The joints were recreated, springs and motors with them.
+        self.update_motors();
         Ok(())
     }
 
@@ -286,6 +313,7 @@ impl RobotSim {
         self.read_joint_positions(&mut q);
         self.read_joint_velocities(&mut qd);
         (self.q_before, self.qd_before) = (q, qd);
+        self.update_limit_rows();
         match self.config.actuator {
             Actuator::ExplicitPd => {
                 for (j, joint) in self.model.joints.iter().enumerate() {
@@ -294,16 +322,51 @@ impl RobotSim {
                     self.torques[j] = (pd + self.torque_offsets[j]).clamp(-joint.effort, joint.effort);
                 }
                 self.apply_joint_couples(false);
+                self.world.step();
             }
             Actuator::ImplicitMotor => {
-                if self.torque_offsets.iter().any(|&t| t != 0.0) {
-                    self.apply_joint_couples(true);
+                self.apply_torque_offsets();
+                self.world.step();
+                self.update_implicit_torques();
+            }
+            Actuator::ImplicitSpring => self.step_springs(),
+        }
+    }
+
+    /// The spring actuator's step. A spring's torque depends on the velocity at the end of the step, which
+    /// an impact can change more than the choice of drives foresaw: a step in which a spring came out
+    /// above its effort is taken again from the same start, with the motor row on that joint.
+    fn step_springs(&mut self) {
+        self.choose_drives();
+        let start = self.drives.contains(&Drive::Spring).then(|| self.state());
+        loop {
+            self.apply_torque_offsets();
+            self.world.step();
+            self.update_implicit_torques();
+            let Some(start) = &start else { return };
+            let mut over = false;
+            for (j, joint) in self.model.joints.iter().enumerate() {
+                if self.drives[j] == Drive::Spring && self.torques[j].abs() > joint.effort {
+                    self.drives[j] = Drive::Motor;
+                    over = true;
                 }
             }
+            // Each retake moves at least one joint to its motor row, so this ends.
+            if !over || self.set_state(start).is_err() {
+                return;
+            }
+            self.retaken_steps += 1;
         }
-        self.world.step();
-        if self.config.actuator == Actuator::ImplicitMotor {
-            self.update_implicit_torques();
+    }
+
+    /// Physics steps the spring actuator took again with more motor rows (see [`Actuator::ImplicitSpring`]).
+    pub fn retaken_steps(&self) -> u64 {
+        self.retaken_steps
+    }
+
+    fn apply_torque_offsets(&mut self) {
+        if self.torque_offsets.iter().any(|&t| t != 0.0) {
+            self.apply_joint_couples(true);
         }
     }
 
@@ -443,30 +506,86 @@ impl RobotSim {
         self.update_motors();
     }
 
-    /// Writes targets and gains into the joint motors (disabled under the explicit actuator).
+    /// Writes targets and gains into each joint's drive for the coming step: the spring and damper, or
+    /// the motor row (disabled under the explicit actuator).
     fn update_motors(&mut self) {
-        let implicit = self.config.actuator == Actuator::ImplicitMotor;
+        let actuator = self.config.actuator;
         let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
         for (j, joint) in self.model.joints.iter().enumerate() {
             let Some(link) = mb.link_mut(self.links[joint.body]) else {
                 continue;
             };
+            let (kp, kd, target) = (self.stiffness[j], self.damping[j], self.targets[j]);
             // A motor without gains would be a velocity lock (a brake up to its bound): switch it off.
-            let has_gains = self.stiffness[j] > 0.0 || self.damping[j] > 0.0;
-            let (kp, kd, max_force) = if implicit && has_gains {
-                let bound = joint.effort - self.torque_offsets[j].abs();
-                (self.stiffness[j], self.damping[j], bound.max(0.0))
-            } else {
-                (0.0, 0.0, 0.0)
+            let has_gains = kp > 0.0 || kd > 0.0;
+            let drive = match actuator {
+                Actuator::ExplicitPd => Drive::External,
+                Actuator::ImplicitMotor => Drive::Motor,
+                Actuator::ImplicitSpring => self.drives[j],
             };
+            let spring = drive == Drive::Spring && has_gains;
             link.joint
-                .data
-                .set_motor_position(JointAxis::AngX, self.targets[j] as Real, kp as Real, kd as Real)
-                .set_motor_max_force(JointAxis::AngX, max_force as Real);
+                .set_spring(REVOLUTE_COORD, if spring { kp as Real } else { 0.0 }, target as Real);
+            if drive == Drive::Motor && has_gains {
+                let bound = (joint.effort - self.torque_offsets[j].abs()).max(0.0);
+                link.joint
+                    .data
+                    .set_motor_position(JointAxis::AngX, target as Real, kp as Real, kd as Real)
+                    .set_motor_max_force(JointAxis::AngX, bound as Real);
+            } else {
+                link.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
+            }
+        }
+        let damping = mb.damping_mut();
+        damping.fill(0.0);
+        for (j, &dof) in self.dofs.iter().enumerate() {
+            let has_gains = self.stiffness[j] > 0.0 || self.damping[j] > 0.0;
+            if actuator == Actuator::ImplicitSpring && self.drives[j] == Drive::Spring && has_gains {
+                damping[dof] = self.damping[j] as Real;
+            }
         }
     }
 
-    /// The law the force-based motor converges to, from the step's start position and end velocity.
+    /// Under the spring actuator: the spring for every joint whose PD torque stays well inside its
+    /// effort in the coming step, the capped motor row for the others, and for a joint beyond its limit
+    /// (rapier's motor row then drives it back towards the range, which a spring does not).
+    fn choose_drives(&mut self) {
+        let dt = self.config.dt;
+        let mut changed = false;
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let (kp, kd, q) = (self.stiffness[j], self.damping[j], self.q_before[j]);
+            let estimate = kp * (self.targets[j] - q) - (kd + kp * dt) * self.qd_before[j];
+            let spring = estimate.abs() + self.torque_offsets[j].abs() <= SPRING_EFFORT_FRACTION * joint.effort
+                && (joint.lower..=joint.upper).contains(&q);
+            let drive = if spring { Drive::Spring } else { Drive::Motor };
+            changed |= drive != self.drives[j];
+            self.drives[j] = drive;
+        }
+        if changed {
+            self.update_motors();
+        }
+    }
+
+    /// Emits a joint's limit row only in a step that starts with the joint beyond its limit, the only
+    /// case in which rapier's row can apply an impulse.
+    fn update_limit_rows(&mut self) {
+        let always = self.config.limit_rows == LimitRows::Always;
+        let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let Some(link) = mb.link_mut(self.links[joint.body]) else {
+                continue;
+            };
+            let q = self.q_before[j];
+            if always || q < joint.lower || q > joint.upper {
+                link.joint.data.limit_axes.insert(JointAxesMask::ANG_X);
+            } else {
+                link.joint.data.limit_axes.remove(JointAxesMask::ANG_X);
+            }
+        }
+    }
+
+    /// The PD law the implicit drives apply, from the step's start position and end velocity: exact for
+    /// a spring, what a motor row converges to (boxed to the effort) for a motor.
     fn update_implicit_torques(&mut self) {
         let v = self.world.multibody_joints[self.multibody].generalized_velocity();
         let dt = self.config.dt;
@@ -476,12 +595,14 @@ impl RobotSim {
             let tau = kp * (self.targets[j] - self.q_before[j]) - (kd + kp * dt) * velocity_after;
             let offset = self.torque_offsets[j];
             let has_gains = kp > 0.0 || kd > 0.0;
-            let bound = if has_gains {
-                (joint.effort - offset.abs()).max(0.0)
-            } else {
-                0.0
+            self.torques[j] = match (has_gains, self.drives[j], self.config.actuator) {
+                (false, _, _) => offset,
+                (true, Drive::Spring, Actuator::ImplicitSpring) => tau + offset,
+                (true, _, _) => {
+                    let bound = (joint.effort - offset.abs()).max(0.0);
+                    tau.clamp(-bound, bound) + offset
+                }
             };
-            self.torques[j] = tau.clamp(-bound, bound) + offset;
         }
     }
 

@@ -1,7 +1,8 @@
-//! Determinism contracts: the same state and actions give bit-identical trajectories, and a reset
-//! simulator steps exactly as a fresh one.
+//! Determinism contracts: the same state and actions give bit-identical trajectories, a reset
+//! simulator steps exactly as a fresh one, and leaving out the limit rows that cannot push changes
+//! nothing.
 
-use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig};
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 
@@ -63,4 +64,26 @@ fn reset_simulator_steps_exactly_as_a_fresh_one() {
     used.set_joint_targets(&model.default_q()).unwrap();
     let mut fresh = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
     assert_eq!(trajectory(&mut used, &model, 100), trajectory(&mut fresh, &model, 100));
+}
+
+#[test]
+fn limit_rows_only_beyond_the_limit_step_bit_identically_to_rows_every_step() {
+    let model = RobotModel::h1();
+    let params = PhysicsParams::nominal(&model);
+    for actuator in [Actuator::ImplicitSpring, Actuator::ImplicitMotor] {
+        let sim = |limit_rows| {
+            let config = SimConfig {
+                actuator,
+                limit_rows,
+                ..SimConfig::default()
+            };
+            RobotSim::new(&model, &config, &params).unwrap()
+        };
+        let (mut beyond, mut always) = (sim(LimitRows::BeyondLimit), sim(LimitRows::Always));
+        assert_eq!(
+            trajectory(&mut beyond, &model, 150),
+            trajectory(&mut always, &model, 150),
+            "{actuator:?}"
+        );
+    }
 }

@@ -2,6 +2,7 @@
 //! one set of monomorphised dependencies).
 
 mod actor_kill_rejoins;
+mod chaos_soak_short;
 mod coordinator_kill_recovers;
 mod coordinator_streams_checkpoints;
 mod corrupt_checkpoint_refused_on_pull;

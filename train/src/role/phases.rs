@@ -9,7 +9,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use bytes::Bytes;
 use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
 use hover_learner::{Checkpoint, CheckpointManifest};
-use hover_proto::trajectory::TrajectoryRequirements;
+use hover_proto::trajectory::{chunk_digest, TrajectoryRequirements};
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
 use prost::Message;
 use tokio::sync::mpsc;
@@ -383,6 +383,7 @@ fn run_phase<L: PhaseLearner>(
             steps_per_s = fps.round(),
             policy_lag = lag,
             stale,
+            chunks = %batch_chunks.iter().map(chunk_digest).collect::<Vec<_>>().join(","),
             "iteration"
         );
         report(
