@@ -126,6 +126,10 @@ impl RunConfig {
                 return bad(format!("schedule.{field} = {v} must be finite and non-negative"));
             }
         }
+        self.env.sim.validate().map_err(|e| RunConfigError::Config {
+            file: "run config".into(),
+            message: format!("env.sim: {e}"),
+        })?;
         self.ppo.validate().map_err(|e| RunConfigError::Config {
             file: "run config".into(),
             message: format!("ppo: {e}"),
@@ -182,6 +186,22 @@ mod tests {
         assert!(e.contains("--set ppo.learning_rate=-1"), "{e}");
         let e = RunConfig::load(None, &["novalue".into()]).unwrap_err().to_string();
         assert!(e.contains("novalue"), "{e}");
+    }
+
+    #[test]
+    fn regression_a_bad_simulator_setting_is_refused_by_the_run_config_itself() {
+        // It was checked only where a simulator was built (the actor, deploy), after the coordinator had
+        // saved the run.
+        let text = "[env.sim]\ndt = 0.0\n";
+        let e = RunConfig::parse(text, "bad.toml", &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains("env.sim") && e.contains("dt"),
+            "{e}"
+        );
+        let e = RunConfig::load(None, &["env.sim.pgs_iterations=0".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("pgs_iterations"), "{e}");
     }
 
     #[test]

@@ -69,6 +69,10 @@ pub struct ServeArgs {
     pub run_dir: PathBuf,
     #[arg(long, env = "HOVER_LISTEN", default_value = "0.0.0.0:50051")]
     pub listen: std::net::SocketAddr,
+    /// Serve on this inherited file descriptor, a listening socket the parent keeps open across restarts
+    /// (`hover run --local` does), instead of binding `--listen`.
+    #[arg(long, value_name = "FD", conflicts_with = "listen")]
+    pub listen_fd: Option<i32>,
     /// The run's shared bearer token.
     #[arg(long, env = "HOVER_TOKEN", hide_env_values = true)]
     pub token: String,

@@ -4,10 +4,12 @@
 
 use std::fs::File;
 use std::net::TcpListener;
+use std::os::fd::AsRawFd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
@@ -53,10 +55,6 @@ fn sibling(name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
-fn free_port() -> Result<u16> {
-    Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
-}
-
 /// The kernel's CSPRNG, the run token's only source: a token that cannot be drawn stops the run.
 const RANDOM_SOURCE: &str = "/dev/urandom";
 
@@ -100,6 +98,8 @@ struct Role {
     child: Option<Child>,
     restarts: u32,
     finished: bool,
+    /// The listening socket every incarnation inherits (`--listen-fd`); open here for the whole run.
+    listener: Option<Arc<TcpListener>>,
 }
 
 impl Role {
@@ -113,6 +113,9 @@ impl Role {
         // TLS is this run's choice, passed as flags; settings inherited from the shell would contradict it.
         for variable in ["HOVER_TLS_CERT", "HOVER_TLS_KEY", "HOVER_TLS_CA", "HOVER_TLS_DOMAIN"] {
             command.env_remove(variable);
+        }
+        if let Some(listener) = &self.listener {
+            hover_proto::listen::hand_over(&mut command, listener);
         }
         let child = command
             .args(&self.args)
@@ -184,7 +187,19 @@ fn role(name: &str, program: &Path, mut args: Vec<String>, token: &str, logs: &P
         child: None,
         restarts: 0,
         finished: false,
+        listener: None,
     }
+}
+
+/// A loopback listening socket on a free port, for a server role to inherit.
+fn loopback_listener() -> Result<Arc<TcpListener>> {
+    Ok(Arc::new(
+        TcpListener::bind("127.0.0.1:0").context("binding a loopback port")?,
+    ))
+}
+
+fn port_of(listener: &TcpListener) -> Result<u16> {
+    Ok(listener.local_addr().context("the listener's address")?.port())
 }
 
 pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
@@ -202,8 +217,12 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
     let token = new_token(Path::new(RANDOM_SOURCE))?;
     let token_file = args.run_dir.join("token");
     write_secret(&token_file, &token)?;
-    let coordinator_port = free_port()?;
-    let learner_port = free_port()?;
+    // The servers' sockets are bound here and inherited by every incarnation of their role: a restarted
+    // server keeps its port, and no other process can take it in between.
+    let coordinator_listener = loopback_listener()?;
+    let learner_listener = loopback_listener()?;
+    let coordinator_port = port_of(&coordinator_listener)?;
+    let learner_port = port_of(&learner_listener)?;
     let s = |v: &str| v.to_string();
     let certificate = if args.tls {
         Some(crate::self_signed::write_self_signed(&args.run_dir.join("tls"))?)
@@ -235,8 +254,8 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
             args.config.display().to_string(),
             s("--run-dir"),
             args.run_dir.display().to_string(),
-            s("--listen"),
-            format!("127.0.0.1:{coordinator_port}"),
+            s("--listen-fd"),
+            coordinator_listener.as_raw_fd().to_string(),
         ]
         .into_iter()
         .chain(serve_tls.iter().cloned())
@@ -246,14 +265,15 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
         &logs,
         log_format,
     );
-    let learner = role(
+    coordinator.listener = Some(coordinator_listener);
+    let mut learner = role(
         "learner",
         &learner_bin,
         vec![
             s("--coordinator"),
             address.clone(),
-            s("--listen"),
-            format!("127.0.0.1:{learner_port}"),
+            s("--listen-fd"),
+            learner_listener.as_raw_fd().to_string(),
             s("--out"),
             args.run_dir.join("learner").display().to_string(),
             s("--instance-id"),
@@ -267,6 +287,7 @@ pub fn run_local(args: &RunArgs, log_format: LogFormat) -> Result<()> {
         &logs,
         log_format,
     );
+    learner.listener = Some(learner_listener);
     let mut workers = vec![learner];
     for index in 0..args.actors {
         let mut actor_args = vec![

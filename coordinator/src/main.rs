@@ -46,7 +46,7 @@ fn serve(args: &ServeArgs) -> Result<()> {
         config: args.config.clone(),
         overrides: args.overrides.clone(),
         run_dir: args.run_dir.clone(),
-        listen: args.listen,
+        listen: hover_proto::listen::ListenOn::from_args(args.listen, args.listen_fd),
         token: args.token.clone(),
         heartbeat_interval: std::time::Duration::from_millis(args.heartbeat_ms.max(20)),
         keep_last: args.keep_last,

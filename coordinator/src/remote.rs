@@ -4,14 +4,15 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
+use hover_core::durable::StagingDir;
 use hover_proto::auth::AttachBearer;
 use hover_proto::coordinator_client::CoordinatorClient;
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{checkpoint_dir_name, reassemble, unpack_checkpoint_files};
+use hover_proto::receive_files::receive_checkpoint_files;
+use hover_proto::transfer::checkpoint_dir_name;
 use hover_proto::transport::{self, AuthChannel};
 use hover_proto::{
-    CheckpointChunk, ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role,
-    StatusReply, StatusRequest,
+    ControlPhaseRequest, ListCheckpointsRequest, PhaseControl, PullCheckpointRequest, Role, StatusReply, StatusRequest,
 };
 
 use crate::cli::RemoteArgs;
@@ -173,12 +174,13 @@ pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
             .await
             .map_err(|s| rpc_error(args, "PullCheckpoint", s))?
             .into_inner();
-        let done = reassemble::<CheckpointChunk, _>(stream, MAX_CHECKPOINT_BYTES)
+        // The files go straight to disk under a temporary name in `out`, and are renamed into place once
+        // every one has been checked: memory holds one chunk, and `out` never holds a partial checkpoint.
+        let staging = StagingDir::create(out, "pull").with_context(|| format!("writing into {}", out.display()))?;
+        let done = receive_checkpoint_files(stream, MAX_CHECKPOINT_BYTES, staging.path())
             .await
             .context("checkpoint refused")?;
         let meta = done.header.meta.clone().unwrap_or_default();
-        let files = unpack_checkpoint_files(&done.header, &done.payload)
-            .with_context(|| format!("checkpoint {} refused", meta.id))?;
         if !meta.sha256.eq_ignore_ascii_case(&done.sha256) {
             bail!(
                 "checkpoint {} refused: its files hash to {}, the manifest says {}",
@@ -191,17 +193,15 @@ pub fn pull(args: &RemoteArgs, id: Option<&str>, out: &Path) -> Result<()> {
         if dir.exists() {
             bail!("{} exists: pull into another --out, or remove it first", dir.display());
         }
-        let contents: Vec<(&str, &[u8])> = files
-            .iter()
-            .map(|(name, data)| (name.as_str(), data.as_ref()))
-            .collect();
-        hover_core::durable::write_directory(&dir, &contents).with_context(|| format!("writing {}", dir.display()))?;
+        staging
+            .publish(&dir)
+            .with_context(|| format!("writing {}", dir.display()))?;
         println!(
             "pulled checkpoint {} ({} iteration {}, {} files, {} bytes, sha256 {} verified) into {}",
             meta.id,
             meta.phase,
             meta.iteration,
-            files.len(),
+            meta.files.len(),
             meta.size,
             meta.sha256,
             dir.display()

@@ -40,20 +40,60 @@ pub fn replace_file(path: &Path, contents: &[u8]) -> io::Result<()> {
 pub fn write_directory(out: &Path, files: &[(&str, &[u8])]) -> io::Result<()> {
     let (parent, temporary) = beside(out)?;
     fs::create_dir_all(parent)?;
-    if temporary.exists() {
-        fs::remove_dir_all(&temporary)?;
+    let staging = StagingDir::at(temporary)?;
+    for (file_name, contents) in files {
+        write_synced(&staging.path().join(file_name), contents)?;
     }
-    fs::create_dir(&temporary)?;
-    let published = files
-        .iter()
-        .try_for_each(|(file_name, contents)| write_synced(&temporary.join(file_name), contents))
-        .and_then(|()| sync_dir(&temporary))
-        .and_then(|()| fs::rename(&temporary, out));
-    if published.is_err() {
-        let _ = fs::remove_dir_all(&temporary);
+    staging.publish(out)
+}
+
+/// A directory filled under a temporary name (`.tmp-…`) and published by one rename once its files and
+/// entries are synced; removed when dropped unpublished, so a failure leaves nothing behind (and a kill
+/// leaves only a `.tmp-` entry).
+pub struct StagingDir {
+    path: PathBuf,
+    published: bool,
+}
+
+impl StagingDir {
+    /// A new empty staging directory in `parent` (created if missing), named `.tmp-<label>-<pid>`.
+    pub fn create(parent: &Path, label: &str) -> io::Result<StagingDir> {
+        fs::create_dir_all(parent)?;
+        StagingDir::at(parent.join(format!("{TEMPORARY_PREFIX}{label}-{}", std::process::id())))
     }
-    published?;
-    sync_dir(parent)
+
+    fn at(path: PathBuf) -> io::Result<StagingDir> {
+        if path.exists() {
+            fs::remove_dir_all(&path)?;
+        }
+        fs::create_dir(&path)?;
+        Ok(StagingDir { path, published: false })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Syncs the directory, renames it to `out` (in the same parent; it must not exist, or be empty) and
+    /// syncs the parent. The files in it must have been synced by their writer.
+    pub fn publish(mut self, out: &Path) -> io::Result<()> {
+        sync_dir(&self.path)?;
+        fs::rename(&self.path, out)?;
+        self.published = true;
+        let parent = match out.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => parent,
+            _ => Path::new("."),
+        };
+        sync_dir(parent)
+    }
+}
+
+impl Drop for StagingDir {
+    fn drop(&mut self) {
+        if !self.published {
+            let _ = fs::remove_dir_all(&self.path);
+        }
+    }
 }
 
 /// The directory holding `path` and the temporary that stands in for `path` there until it is published.

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use hover_actor::env::EnvConfig;
 use hover_core::file_names::RUN_CONFIG_FILE;
 use hover_core::policy::{MlpPolicy, PolicyError};
-use serde::Deserialize;
 
 /// The acting policy's file name inside a phase directory.
 pub use hover_core::file_names::POLICY_FILE;
@@ -32,12 +31,6 @@ pub struct LoadedPolicy {
     pub env: EnvConfig,
     /// The run configuration the settings were read from, if any.
     pub run_config: Option<PathBuf>,
-}
-
-#[derive(Deserialize)]
-struct RunConfigEnv {
-    #[serde(default)]
-    env: EnvConfig,
 }
 
 /// The policy file `path` names: the file itself, or `path/policy.safetensors` for a directory.
@@ -81,20 +74,17 @@ pub fn load_policy(path: &Path) -> Result<LoadedPolicy, PolicyFileError> {
     })
 }
 
-/// The `[env]` table of a run configuration (defaults for what it leaves out).
+/// The `[env]` table of a run configuration (defaults for what it leaves out), read by the one
+/// run-config parser: the file is checked whole, as the coordinator checked it at `serve`.
 pub fn read_env_config(path: &Path) -> Result<EnvConfig, PolicyFileError> {
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| PolicyFileError::Read {
         path: shown.clone(),
         source,
     })?;
-    let parsed: RunConfigEnv = toml::from_str(&text).map_err(|e| PolicyFileError::Config {
-        path: shown.clone(),
+    let config = hover_config::RunConfig::parse(&text, &shown, &[]).map_err(|e| PolicyFileError::Config {
+        path: shown,
         message: e.to_string(),
     })?;
-    parsed.env.sim.validate().map_err(|e| PolicyFileError::Config {
-        path: shown,
-        message: format!("env.{e}"),
-    })?;
-    Ok(parsed.env)
+    Ok(config.env)
 }

@@ -4,23 +4,26 @@
 //! - the transfer: header first, chunks in sequence, the declared size, the trailer's sha256 of the whole
 //!   payload (`hover_proto::transfer::reassemble`);
 //! - the manifest: the payload's sha256 equals the checkpoint's (as listed and as in the header), each
-//!   file's size and sha256 (`unpack_checkpoint_files`);
+//!   file's size and sha256 (`receive_checkpoint_files`, which writes each file as its bytes arrive);
 //! - the environment: the checkpoint's `env_spec.pb` (a `hover.v1.EnvSpec`) matches this robot's student
 //!   observation, command layout, joints and action size, field by field;
 //! - the policy: `policy.safetensors` loads and takes the student observation.
 //!
-//! The files are then written into a temporary directory beside `out`, synced, and renamed to `out`, so
-//! `out` either holds a complete verified checkpoint or does not exist.
+//! The files are written into a staging directory beside `out` as they arrive, synced, and renamed to
+//! `out` once all of the above holds, so `out` either holds a complete verified checkpoint or does not
+//! exist, and memory holds one chunk whatever the checkpoint's size.
 
 use std::path::{Path, PathBuf};
 
+use hover_core::durable::StagingDir;
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
 use hover_proto::auth::{AttachBearer, TokenError};
 use hover_proto::limits::MessageLimits;
-use hover_proto::transfer::{reassemble, unpack_checkpoint_files, TransferError};
+use hover_proto::receive_files::receive_checkpoint_files;
+use hover_proto::transfer::TransferError;
 use hover_proto::transport::coordinator_client;
-use hover_proto::v1::{CheckpointChunk, CheckpointMeta, EnvSpec};
+use hover_proto::v1::{CheckpointMeta, EnvSpec};
 use hover_proto::v1::{ListCheckpointsRequest, PullCheckpointRequest};
 use prost::Message;
 use serde::Serialize;
@@ -187,7 +190,11 @@ pub async fn pull_checkpoint(
         .await
         .map_err(rpc_error("PullCheckpoint"))?
         .into_inner();
-    let received = reassemble::<CheckpointChunk, _>(stream, request.max_bytes).await?;
+    // The files go straight to disk in a staging directory beside `out`, which is renamed to `out` only
+    // once everything below has been checked: memory holds one chunk whatever the checkpoint's size.
+    let (parent, name) = parent_and_name(&request.out)?;
+    let staging = StagingDir::create(parent, &name).map_err(io_error(&request.out))?;
+    let received = receive_checkpoint_files(stream, request.max_bytes, staging.path()).await?;
     let id = listed.id.clone();
     let meta = received.header.meta.clone().unwrap_or_default();
     let mismatch = |field, listed: String, received: String| PullError::ManifestMismatch {
@@ -204,25 +211,24 @@ pub async fn pull_checkpoint(
             return Err(mismatch(field, claimed.clone(), received.sha256.clone()));
         }
     }
-    let files = unpack_checkpoint_files(&received.header, &received.payload)?;
-    // The unpacker refused names that climb out of the output directory; none may replace our description.
-    if let Some((name, _)) = files.iter().find(|(n, _)| n == PULLED_FILE) {
+    // The receiver refused names that climb out of the directory; none may replace our description.
+    if let Some(file) = meta.files.iter().find(|f| f.name == PULLED_FILE) {
         return Err(PullError::BadFileName {
             id: id.clone(),
-            name: name.clone(),
+            name: file.name.clone(),
         });
     }
     let file = |name: &'static str| {
-        files
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, data)| data.clone())
-            .ok_or(PullError::MissingFile {
+        if !meta.files.iter().any(|f| f.name == name) {
+            return Err(PullError::MissingFile {
                 id: id.clone(),
                 file: name,
-            })
+            });
+        }
+        let path = staging.path().join(name);
+        std::fs::read(&path).map_err(io_error(&path))
     };
-    let spec = EnvSpec::decode(file(ENV_SPEC_FILE)?).map_err(|e| PullError::BadEnvSpec {
+    let spec = EnvSpec::decode(file(ENV_SPEC_FILE)?.as_slice()).map_err(|e| PullError::BadEnvSpec {
         id: id.clone(),
         message: e.to_string(),
     })?;
@@ -266,10 +272,30 @@ pub async fn pull_checkpoint(
         dir: request.out.clone(),
     };
     let description = serde_json::to_vec_pretty(&pulled).expect("plain data encodes");
-    let mut contents: Vec<(&str, &[u8])> = files.iter().map(|(n, d)| (n.as_str(), d.as_ref())).collect();
-    contents.push((PULLED_FILE, &description));
-    write_directory_atomically(&request.out, &contents)?;
+    let described = staging.path().join(PULLED_FILE);
+    hover_core::durable::write_synced(&described, &description).map_err(io_error(&described))?;
+    staging.publish(&request.out).map_err(io_error(&request.out))?;
     Ok(pulled)
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> PullError + '_ {
+    move |source| PullError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The directory `out` goes into, and `out`'s own name (for its staging directory's).
+fn parent_and_name(out: &Path) -> Result<(&Path, String), PullError> {
+    let name = out.file_name().ok_or_else(|| PullError::Io {
+        path: out.display().to_string(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "names no directory"),
+    })?;
+    let parent = match out.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    Ok((parent, name.to_string_lossy().into_owned()))
 }
 
 /// The listed checkpoint `choice` names in `run`.
@@ -299,13 +325,5 @@ fn choose<'a>(
         } else {
             of_run.iter().map(|c| c.id.as_str()).collect::<Vec<_>>().join(", ")
         },
-    })
-}
-
-/// Writes `files` into a synced temporary directory beside `out` and renames it to `out`.
-fn write_directory_atomically(out: &Path, files: &[(&str, &[u8])]) -> Result<(), PullError> {
-    hover_core::durable::write_directory(out, files).map_err(|source| PullError::Io {
-        path: out.display().to_string(),
-        source,
     })
 }

@@ -4,17 +4,21 @@
 //! - [`auth`]: bearer-token interceptors (server check in constant time, client injection);
 //! - [`limits`]: explicit message size limits and the chunk size derived from them;
 //! - [`transfer`]: splitting large payloads into header/data/trailer frames and reassembling them with a
-//!   size bound, sequence and sha256 checks;
+//!   size bound, sequence and sha256 checks; [`receive_files`]: a checkpoint stream written straight
+//!   into its files;
 //! - [`env_spec`]: the environment handshake (field-by-field diff, refusal naming each difference);
 //! - [`tensor`] and [`trajectory`]: packed f32 arrays and trajectory chunk validation;
 //! - [`credit`]: the actor-side window of in-flight trajectory chunks driven by the learner's acks;
 //! - [`tls`]: the TLS flags and PEM files of servers and clients, checked when read;
-//! - [`transport`]: server and client construction with limits, authentication and optional TLS.
+//! - [`transport`]: server and client construction with limits, authentication and optional TLS;
+//! - [`listen`]: a server's socket, bound to an address or inherited from its supervisor.
 
 pub mod auth;
 pub mod credit;
 pub mod env_spec;
 pub mod limits;
+pub mod listen;
+pub mod receive_files;
 pub mod tensor;
 pub mod tls;
 pub mod trajectory;

@@ -84,6 +84,8 @@ pub enum TransferError {
     UndeclaredBytes { files_total: u64, payload: u64 },
     #[error("transfer stream failed ({code:?}): {message}")]
     Stream { code: tonic::Code, message: String },
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
 }
 
 impl From<TransferError> for Status {
@@ -94,6 +96,7 @@ impl From<TransferError> for Status {
                 Status::data_loss(error.to_string())
             }
             TransferError::Stream { code, message } => Status::new(code, message),
+            TransferError::Io { .. } => Status::internal(error.to_string()),
             _ => Status::invalid_argument(error.to_string()),
         }
     }

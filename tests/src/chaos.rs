@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use hover_coordinator::checkpoints::{CheckpointStore, Retention};
+use hover_coordinator::runtime::serve::CHECKPOINTS_DIR as STORE_DIR;
+use hover_core::durable::TEMPORARY_PREFIX;
 
 use crate::{binary, logs, Process};
 
@@ -39,6 +41,8 @@ pub struct SoakReport {
     pub kills: BTreeMap<String, u32>,
     /// Coordinator kills made while a checkpoint was being written (a staging entry in the store).
     pub kills_mid_write: u32,
+    /// Coordinator kills meant for a checkpoint write that saw none within 5 s (not made).
+    pub mid_write_missed: u32,
     pub completed: bool,
     /// The run's final status, as its run state file says.
     pub final_status: String,
@@ -72,7 +76,7 @@ impl SoakReport {
     pub fn summary(&self) -> String {
         let kills: Vec<String> = self.kills.iter().map(|(role, n)| format!("{role} {n}")).collect();
         format!(
-            "kills survived: {} ({}; {} of the coordinator's mid checkpoint write)\n\
+            "kills survived: {} ({}; {} of the coordinator's mid checkpoint write, {} such waits saw none)\n\
              run: {} ({}) after {:.0} s\n\
              checkpoints: {} verified, {} failing {:?}\n\
              curve: {} iterations in the trained history, gaps {:?}, {} iterations redone after learner kills\n\
@@ -82,6 +86,7 @@ impl SoakReport {
             self.kills_total(),
             kills.join(", "),
             self.kills_mid_write,
+            self.mid_write_missed,
             if self.completed { "completed" } else { "NOT completed" },
             self.final_status,
             self.elapsed.as_secs_f64(),
@@ -177,6 +182,7 @@ pub fn soak(options: &SoakOptions) -> Result<SoakReport, String> {
         let role = ROLES[schedule.pick(ROLES.len())];
         let mid_write = role == "coordinator" && schedule.unit() < 0.5;
         if mid_write && !wait_for_checkpoint_write(&run_dir, Duration::from_secs(5)) {
+            report.mid_write_missed += 1;
             continue;
         }
         if kill_role(hover.child.id(), role) {
@@ -193,10 +199,18 @@ pub fn soak(options: &SoakOptions) -> Result<SoakReport, String> {
         report.token_on_argv += watch_argv(&token, Duration::from_millis(500));
     }
     let exited = hover.child.try_wait().map_err(|e| e.to_string())?;
+    if exited.is_none() {
+        // SAFETY: signalling the child this soak started. `hover` stops its roles on SIGTERM; a SIGKILL
+        // (the `Process` drop) would leave them running in their own process groups.
+        unsafe {
+            libc::kill(hover.child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        hover.wait_exit(Duration::from_secs(30));
+    }
     report.elapsed = started.elapsed();
     report.final_status = final_status(&run_dir);
     report.completed = exited.is_some_and(|s| s.success()) && report.final_status == "RUN_STATUS_COMPLETED";
-    check_checkpoints(&run_dir.join("checkpoints"), &mut report)?;
+    check_checkpoints(&run_dir.join(STORE_DIR), &mut report)?;
     check_history(&run_dir, &mut report);
     check_curves(&run_dir.join("learner"), &mut report);
     Ok(report)
@@ -285,19 +299,17 @@ fn kill_role(supervisor: u32, role: &str) -> bool {
     }
 }
 
-/// Waits until the coordinator writes a checkpoint: a `.tmp-` staging entry beside the store (an upload
-/// arriving) or in it (the checkpoint being written); false after `timeout`.
+/// Waits until the coordinator writes a checkpoint: a `.tmp-` staging entry in its store (an upload
+/// arriving, or the checkpoint being written); false after `timeout`.
 fn wait_for_checkpoint_write(run_dir: &Path, timeout: Duration) -> bool {
-    let staging = |dir: &Path| {
-        std::fs::read_dir(dir).is_ok_and(|entries| {
-            entries
-                .flatten()
-                .any(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
-        })
-    };
+    let store = run_dir.join(STORE_DIR);
     let end = Instant::now() + timeout;
     while Instant::now() < end {
-        let writing = staging(run_dir) || staging(&run_dir.join("checkpoints"));
+        let writing = std::fs::read_dir(&store).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .any(|e| e.file_name().to_string_lossy().starts_with(TEMPORARY_PREFIX))
+        });
         if writing {
             return true;
         }

@@ -11,6 +11,7 @@ pub mod interop;
 pub mod logs;
 
 use std::net::TcpListener;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -117,13 +118,6 @@ pub fn binary(name: &str) -> PathBuf {
     path
 }
 
-pub fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free loopback port")
-}
-
 /// A child process with its output in a log file, its logs as JSON lines; killed (SIGKILL) when dropped.
 pub struct Process {
     pub name: String,
@@ -133,13 +127,29 @@ pub struct Process {
 
 impl Process {
     pub fn spawn(name: &str, program: &Path, args: &[String], log_dir: &Path) -> Process {
+        Process::spawn_with(name, program, args, log_dir, None)
+    }
+
+    /// As [`Process::spawn`], the child inheriting `listener` when given (the caller passes it
+    /// `--listen-fd`, see [`hover_proto::listen::hand_over`]).
+    pub fn spawn_with(
+        name: &str,
+        program: &Path,
+        args: &[String],
+        log_dir: &Path,
+        listener: Option<&TcpListener>,
+    ) -> Process {
         let log = log_dir.join(format!("{name}.log"));
         let file = std::fs::File::options()
             .create(true)
             .append(true)
             .open(&log)
             .expect("log file");
-        let child = Command::new(program)
+        let mut command = Command::new(program);
+        if let Some(listener) = listener {
+            hover_proto::listen::hand_over(&mut command, listener);
+        }
+        let child = command
             .args(args)
             .env(logs::FORMAT_VARIABLE, "json")
             .stdin(Stdio::null())
@@ -219,6 +229,10 @@ pub struct LocalRun {
     pub dir: tempfile::TempDir,
     pub coordinator_port: u16,
     pub learner_port: u16,
+    /// The servers' sockets, bound for the whole test and inherited by every incarnation of the role: a
+    /// restarted server keeps its port, and no other test can take it in between.
+    coordinator_listener: TcpListener,
+    learner_listener: TcpListener,
     pub processes: Vec<Process>,
     /// Every role serves or trusts this certificate when set (see [`LocalRun::with_tls`]).
     pub tls: Option<TestCertificate>,
@@ -229,10 +243,15 @@ impl LocalRun {
         let dir = tempfile::tempdir().expect("temporary directory");
         std::fs::write(dir.path().join("run.toml"), config).expect("config");
         std::fs::create_dir_all(dir.path().join("logs")).expect("logs");
+        let listener = || TcpListener::bind("127.0.0.1:0").expect("a loopback listener");
+        let (coordinator_listener, learner_listener) = (listener(), listener());
+        let port = |l: &TcpListener| l.local_addr().expect("the listener's address").port();
         LocalRun {
             dir,
-            coordinator_port: free_port(),
-            learner_port: free_port(),
+            coordinator_port: port(&coordinator_listener),
+            learner_port: port(&learner_listener),
+            coordinator_listener,
+            learner_listener,
             processes: Vec::new(),
             tls: None,
         }
@@ -290,8 +309,8 @@ impl LocalRun {
             &self.dir.path().join("run.toml").display().to_string(),
             "--run-dir",
             &self.run_dir().display().to_string(),
-            "--listen",
-            &format!("127.0.0.1:{}", self.coordinator_port),
+            "--listen-fd",
+            &self.coordinator_listener.as_raw_fd().to_string(),
             "--token",
             TOKEN,
             "--heartbeat-ms",
@@ -301,7 +320,8 @@ impl LocalRun {
         .into_iter()
         .chain(self.serve_tls_args())
         .collect();
-        Process::spawn("coordinator", &binary("hover"), &args, &self.logs())
+        let listener = Some(&self.coordinator_listener);
+        Process::spawn_with("coordinator", &binary("hover"), &args, &self.logs(), listener)
     }
 
     pub fn learner(&self) -> Process {
@@ -310,8 +330,8 @@ impl LocalRun {
             &self.address(),
             "--token",
             TOKEN,
-            "--listen",
-            &format!("127.0.0.1:{}", self.learner_port),
+            "--listen-fd",
+            &self.learner_listener.as_raw_fd().to_string(),
             "--out",
             &self.dir.path().join("learner").display().to_string(),
             "--instance-id",
@@ -322,7 +342,8 @@ impl LocalRun {
         .chain(self.serve_tls_args())
         .chain(self.trust_tls_args())
         .collect();
-        Process::spawn("learner", &binary("hover-learner"), &args, &self.logs())
+        let listener = Some(&self.learner_listener);
+        Process::spawn_with("learner", &binary("hover-learner"), &args, &self.logs(), listener)
     }
 
     pub fn actor(&self, index: usize) -> Process {

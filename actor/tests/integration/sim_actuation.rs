@@ -50,8 +50,9 @@ fn drive_beyond_limits_with_noise(actuator: Actuator, noise: f64, mut check: imp
 }
 
 fn torques_within_effort(actuator: Actuator, noise: f64) {
-    let mut saturated = 0;
+    let (mut saturated, mut retaken) = (0, 0);
     drive_beyond_limits_with_noise(actuator, noise, |model, sim| {
+        retaken = sim.retaken_steps();
         for (tau, joint) in sim.applied_torques().iter().zip(&model.joints) {
             assert!(
                 tau.is_finite() && tau.abs() <= joint.effort,
@@ -63,6 +64,11 @@ fn torques_within_effort(actuator: Actuator, noise: f64) {
     });
     // The drive is hard enough to reach the limits: otherwise this test would prove nothing.
     assert!(saturated > 100, "only {saturated} saturated samples");
+    // And, for the springs, hard enough that impacts push some past their effort (those steps are taken
+    // again on the motor row): the bound above holds because of the retake, not by luck.
+    if actuator == Actuator::ImplicitSpring {
+        assert!(retaken > 0, "no step was retaken");
+    }
 }
 
 #[test]

@@ -1,10 +1,10 @@
 //! The environment and motions of the run a checkpoint came from, read from its resolved
-//! `config.toml` (written by `hover-train`). Only the `env` and `motions` tables are read, so this
-//! crate needs neither the learner nor its configuration types.
+//! `config.toml` (written by `hover-train` and the learner) with the run config's own parser.
 
 use std::path::{Path, PathBuf};
 
 use hover_actor::env::EnvConfig;
+use hover_config::RunConfig;
 use hover_core::motion::MotionSource;
 
 use super::EvalFileError;
@@ -36,30 +36,21 @@ impl RunEnvironment {
         }
     }
 
-    /// Reads the `env` and `motions` tables of a run configuration file.
+    /// The `env` and `motions` of a run configuration file, read by the one run-config parser (the file
+    /// is checked whole, as the coordinator checked it at `serve`).
     pub fn read(path: &Path) -> Result<RunEnvironment, EvalFileError> {
-        let format = |message: String| EvalFileError::Format {
-            path: path.to_path_buf(),
-            message,
-        };
         let text = std::fs::read_to_string(path).map_err(|source| EvalFileError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut table: toml::Table = toml::from_str(&text).map_err(|e| format(e.to_string()))?;
-        let env = match table.remove("env") {
-            Some(value) => value
-                .try_into()
-                .map_err(|e: toml::de::Error| format(format!("env: {e}")))?,
-            None => EnvConfig::default(),
-        };
-        let motions = match table.remove("motions") {
-            Some(value) => value
-                .try_into()
-                .map_err(|e: toml::de::Error| format(format!("motions: {e}")))?,
-            None => MotionSource::default(),
-        };
-        Ok(RunEnvironment { env, motions })
+        let config = RunConfig::parse(&text, &path.display().to_string(), &[]).map_err(|e| EvalFileError::Format {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Ok(RunEnvironment {
+            env: config.env,
+            motions: config.motions,
+        })
     }
 }
 

@@ -2,7 +2,6 @@
 //! coordinator service until the process is stopped.
 
 use hover_core::file_names::RUN_CONFIG_FILE;
-use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -13,6 +12,7 @@ use hover_core::overrides::{apply_override, apply_overrides};
 use hover_core::robot::RobotModel;
 use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
+use hover_proto::listen::ListenOn;
 use hover_proto::transport::{self, ServerTls};
 use tokio_stream::wrappers::TcpListenerStream;
 
@@ -30,7 +30,7 @@ pub struct ServeOptions {
     /// Dotted `key.path=value` overrides of the run config (see [`resolve_run_config`]).
     pub overrides: Vec<String>,
     pub run_dir: PathBuf,
-    pub listen: SocketAddr,
+    pub listen: ListenOn,
     pub token: String,
     pub heartbeat_interval: Duration,
     pub keep_last: usize,
@@ -208,12 +208,10 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
         options.limits,
         options.heartbeat_interval,
     ));
-    let listener = tokio::net::TcpListener::bind(options.listen)
-        .await
-        .map_err(|source| RuntimeError::Io {
-            path: PathBuf::from(options.listen.to_string()),
-            source,
-        })?;
+    let listener = options.listen.open().await.map_err(|source| RuntimeError::Io {
+        path: PathBuf::from(options.listen.to_string()),
+        source,
+    })?;
     let bound = listener.local_addr().map_err(io(Path::new("listener")))?;
     let auth = RequireBearer::new(&options.token).map_err(|e| RuntimeError::Serve(e.to_string()))?;
     let service = transport::coordinator_service(CoordinatorService { run: run.clone() }, auth, options.limits);

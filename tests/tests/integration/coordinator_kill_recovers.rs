@@ -52,3 +52,29 @@ fn killed_coordinator_recovers_the_run_and_participants_reconnect() {
     });
     assert_eq!(run_status(&done), RunStatus::Completed, "{}", run.logs_text());
 }
+
+/// The coordinator's socket outlives it (its parent holds it and hands it to each incarnation), so a
+/// client that connects while the coordinator is down waits in the socket's backlog and is served by the
+/// next one; with a port probed, released and bound again it was refused, and another process could
+/// take the port in between.
+#[test]
+fn regression_a_client_connecting_while_the_coordinator_restarts_is_served_not_refused() {
+    let run = LocalRun::new(&longer_config(40));
+    let mut coordinator = run.coordinator();
+    let address = run.address();
+    wait_for(&address, Duration::from_secs(60), |_| true)
+        .unwrap_or_else(|| panic!("the coordinator did not come up{}", run.logs_text()));
+    coordinator.kill9();
+    let asking = {
+        let address = address.clone();
+        std::thread::spawn(move || hover_tests::status(&address))
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    let _restarted = run.coordinator();
+    let reply = asking.join().unwrap();
+    assert!(
+        reply.is_some(),
+        "the status request made while the coordinator was down was refused{}",
+        run.logs_text()
+    );
+}

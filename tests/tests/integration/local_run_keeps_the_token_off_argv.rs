@@ -20,18 +20,23 @@ fn command_lines() -> Vec<String> {
         .collect()
 }
 
-/// Whether the coordinator of the run in `run_dir` is up, and a learner and an actor that connect to it.
+/// Whether the coordinator of the run in `run_dir` is up, and a learner and an actor that connect to it
+/// (the learner's output lies in the run directory; its coordinator address names the actor's).
 fn roles_up(lines: &[String], run_dir: &str) -> bool {
     let coordinator = lines
         .iter()
-        .find(|l| l.contains("coordinator serve") && l.contains(run_dir));
-    let Some(address) = coordinator.and_then(|l| l.split(" --listen ").nth(1)?.split(' ').next()) else {
+        .any(|l| l.contains("coordinator serve") && l.contains(run_dir));
+    let learner = lines
+        .iter()
+        .find(|l| l.contains("--instance-id learner") && l.contains(run_dir));
+    let Some(address) = learner.and_then(|l| l.split(" --coordinator ").nth(1)?.split(' ').next()) else {
         return false;
     };
-    let client = format!("--coordinator http://{address}");
-    ["--instance-id learner", "--instance-id local-actor-0"]
-        .iter()
-        .all(|role| lines.iter().any(|l| l.contains(&client) && l.contains(role)))
+    let client = format!("--coordinator {address}");
+    coordinator
+        && lines
+            .iter()
+            .any(|l| l.contains(&client) && l.contains("--instance-id local-actor-0"))
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 mod actor_kill_rejoins;
 mod chaos_soak_short;
+mod checkpoint_pull_streams_to_disk;
 mod coordinator_kill_recovers;
 mod coordinator_streams_checkpoints;
 mod corrupt_checkpoint_refused_on_pull;

@@ -24,6 +24,10 @@ struct Cli {
     /// Where the learner service listens.
     #[arg(long, env = "HOVER_LEARNER_LISTEN", default_value = "0.0.0.0:50052")]
     listen: SocketAddr,
+    /// Serve on this inherited file descriptor, a listening socket the parent keeps open across restarts
+    /// (as `hover run --local` does for the coordinator), instead of binding `--listen`.
+    #[arg(long, value_name = "FD", conflicts_with = "listen")]
+    listen_fd: Option<i32>,
     /// The address actors are given (default: `http://` and the listen address, `https://` with
     /// --tls-cert; the machine's host name in place of an all-interfaces address such as `0.0.0.0`).
     #[arg(long, env = "HOVER_LEARNER_ADVERTISE")]
@@ -55,7 +59,7 @@ fn main() -> anyhow::Result<()> {
     let options = LearnerOptions {
         coordinator: cli.coordinator,
         token: cli.token,
-        listen: cli.listen,
+        listen: hover_proto::listen::ListenOn::from_args(cli.listen, cli.listen_fd),
         advertise: cli.advertise,
         server_tls: cli.server_tls.load()?,
         client_tls: cli.client_tls.load()?,

@@ -23,6 +23,7 @@ use hover_actor::role::env_spec;
 use hover_core::robot::RobotModel;
 use hover_proto::auth::{AttachBearer, RequireBearer};
 use hover_proto::limits::MessageLimits;
+use hover_proto::listen::ListenOn;
 use hover_proto::transport::{self, ClientTls, ServerTls};
 use hover_proto::{RunConfigRequest, RunState};
 use tokio::sync::{mpsc, watch};
@@ -41,7 +42,7 @@ pub struct LearnerOptions {
     pub coordinator: String,
     pub token: String,
     /// Where the learner service listens (port 0 picks a free one).
-    pub listen: SocketAddr,
+    pub listen: ListenOn,
     /// The address actors are told (default: `http://<listen address>`, `https://` with TLS).
     pub advertise: Option<String>,
     /// Serve the actors TLS with this certificate and key; plain text when `None`.
@@ -69,10 +70,7 @@ pub enum RoleError {
     #[error("{0}")]
     Protocol(String),
     #[error("listening on {address}: {source}")]
-    Listen {
-        address: SocketAddr,
-        source: std::io::Error,
-    },
+    Listen { address: ListenOn, source: std::io::Error },
     #[error(transparent)]
     Train(#[from] TrainError),
     #[error(transparent)]
@@ -126,12 +124,10 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
     let model = RobotModel::h1();
     let spec = env_spec(&model, &config.env)?;
 
-    let listener = tokio::net::TcpListener::bind(options.listen)
-        .await
-        .map_err(|source| RoleError::Listen {
-            address: options.listen,
-            source,
-        })?;
+    let listener = options.listen.open().await.map_err(|source| RoleError::Listen {
+        address: options.listen,
+        source,
+    })?;
     let bound = listener.local_addr().map_err(|source| RoleError::Listen {
         address: options.listen,
         source,
