@@ -55,6 +55,9 @@ fn sibling(name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// How long the supervisor waits for the coordinator's status before it goes on supervising.
+const STATUS_TIMEOUT: Duration = Duration::from_secs(2);
+
 /// The kernel's CSPRNG, the run token's only source: a token that cannot be drawn stops the run.
 const RANDOM_SOURCE: &str = "/dev/urandom";
 
@@ -422,9 +425,14 @@ fn supervise(remote: &RemoteArgs, coordinator: &mut Role, workers: &mut [Role]) 
         for worker in workers.iter_mut() {
             worker.supervise()?;
         }
+        // Bounded: while the coordinator restarts, this process holds its socket, so a request waits in
+        // the backlog instead of failing, and an unbounded wait here would stop the restart itself.
         let status = runtime.block_on(async {
-            let mut client = client(remote).await.ok()?;
-            client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
+            let ask = async {
+                let mut client = client(remote).await.ok()?;
+                client.status(StatusRequest {}).await.ok().map(|r| r.into_inner())
+            };
+            tokio::time::timeout(STATUS_TIMEOUT, ask).await.ok().flatten()
         });
         if let Some(reply) = status {
             if progress.show(&reply) && completed_at.is_none() {
