@@ -243,14 +243,16 @@ fn watch_argv(token: &str, period: Duration) -> usize {
     }
 }
 
-struct ProcessEntry {
-    pid: i32,
-    parent: i32,
-    command_line: String,
+/// One process on the machine, as `/proc` shows it.
+pub struct ProcessEntry {
+    pub pid: i32,
+    pub parent: i32,
+    /// Its arguments joined by spaces.
+    pub command_line: String,
 }
 
 /// Every process on the machine: pid, parent pid and command line (arguments joined by spaces).
-fn processes() -> Vec<ProcessEntry> {
+pub fn processes() -> Vec<ProcessEntry> {
     let Ok(entries) = std::fs::read_dir("/proc") else {
         return Vec::new();
     };

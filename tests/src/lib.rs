@@ -544,6 +544,13 @@ pub fn curve_column(csv: &Path, column: &str) -> Vec<f64> {
         .collect()
 }
 
+/// `len` bytes that do not repeat within a chunk, so that no layer can pass them on shared or compressed.
+pub fn unrepeating_bytes(len: usize) -> Vec<u8> {
+    (0..len as u64)
+        .map(|i| (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
+        .collect()
+}
+
 /// A process's resident memory now (`VmRSS`), in bytes.
 pub fn resident_bytes(pid: u32) -> u64 {
     proc_status_bytes(pid, "VmRSS:")

@@ -6,7 +6,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use hover_proto::transfer::sha256_hex;
-use hover_tests::{binary, upload_checkpoint, wait_for, LocalRun, TINY_CONFIG, TOKEN};
+use hover_tests::{binary, unrepeating_bytes, upload_checkpoint, wait_for, LocalRun, TINY_CONFIG, TOKEN};
 
 const CHECKPOINT_BYTES: usize = 192 << 20;
 
@@ -36,10 +36,7 @@ fn regression_a_pulled_checkpoint_goes_to_disk_without_being_held_whole() {
     let address = run.address();
     wait_for(&address, Duration::from_secs(30), |_| true)
         .unwrap_or_else(|| panic!("no coordinator{}", run.logs_text()));
-    // Bytes that do not repeat within a chunk, so no layer can pass them on shared or compressed.
-    let data: Vec<u8> = (0..CHECKPOINT_BYTES as u64)
-        .map(|i| (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
-        .collect();
+    let data = unrepeating_bytes(CHECKPOINT_BYTES);
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let stored = runtime.block_on(upload_checkpoint(
         &address,

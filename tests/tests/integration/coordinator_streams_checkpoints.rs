@@ -6,7 +6,9 @@
 use std::time::Duration;
 
 use hover_proto::transfer::sha256_hex;
-use hover_tests::{peak_resident_bytes, pull_checkpoint, upload_checkpoint, wait_for, LocalRun, TINY_CONFIG};
+use hover_tests::{
+    peak_resident_bytes, pull_checkpoint, unrepeating_bytes, upload_checkpoint, wait_for, LocalRun, TINY_CONFIG,
+};
 
 const CHECKPOINT_BYTES: usize = 192 << 20;
 
@@ -18,10 +20,7 @@ fn regression_a_checkpoint_passes_through_the_coordinator_without_being_held_who
     wait_for(&address, Duration::from_secs(30), |_| true)
         .unwrap_or_else(|| panic!("no coordinator{}", run.logs_text()));
     let before = peak_resident_bytes(coordinator.child.id());
-    // Bytes that do not repeat within a chunk, so no layer can pass them on shared or compressed.
-    let data: Vec<u8> = (0..CHECKPOINT_BYTES as u64)
-        .map(|i| (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
-        .collect();
+    let data = unrepeating_bytes(CHECKPOINT_BYTES);
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let stored = runtime.block_on(upload_checkpoint(
         &address,

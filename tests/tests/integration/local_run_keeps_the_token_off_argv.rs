@@ -5,19 +5,12 @@
 use std::os::unix::fs::PermissionsExt;
 use std::time::{Duration, Instant};
 
+use hover_tests::chaos::processes;
 use hover_tests::{binary, Process, TINY_CONFIG};
 
 /// The command lines of every process on the machine, arguments joined by spaces.
 fn command_lines() -> Vec<String> {
-    let Ok(entries) = std::fs::read_dir("/proc") else {
-        return Vec::new();
-    };
-    entries
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().bytes().all(|b| b.is_ascii_digit()))
-        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
-        .map(|raw| String::from_utf8_lossy(&raw).replace('\0', " "))
-        .collect()
+    processes().into_iter().map(|p| p.command_line).collect()
 }
 
 /// Whether the coordinator of the run in `run_dir` is up, and a learner and an actor that connect to it
