@@ -60,7 +60,14 @@ pub enum TrajectoryError {
     EpisodeEnv { index: usize, env_index: u32, envs: u32 },
     #[error("episodes[{index}].{field}: non-finite value {value}")]
     EpisodeNonFinite { index: usize, field: String, value: f32 },
+    #[error("env_gauges[{name:?}]: non-finite value {value}")]
+    GaugeNonFinite { name: String, value: f64 },
+    #[error("env_gauges: {count} gauges, at most {MAX_ENV_GAUGES}")]
+    TooManyGauges { count: usize },
 }
+
+/// Gauges a chunk may carry (a curve column each).
+pub const MAX_ENV_GAUGES: usize = 32;
 
 impl From<TrajectoryError> for Status {
     fn from(error: TrajectoryError) -> Self {
@@ -152,6 +159,7 @@ pub fn validate_trajectory_chunk(
         spec,
         &no_requirements,
     )?;
+    validate_gauges(chunk)?;
     validate_episodes(chunk)
 }
 
@@ -237,6 +245,21 @@ fn validate_flags(field: &'static str, flags: &[u8], expected: u64) -> Result<()
     }
     match flags.iter().enumerate().find(|(_, value)| **value > 1) {
         Some((index, &value)) => Err(TrajectoryError::Flag { field, index, value }),
+        None => Ok(()),
+    }
+}
+
+fn validate_gauges(chunk: &TrajectoryChunk) -> Result<(), TrajectoryError> {
+    if chunk.env_gauges.len() > MAX_ENV_GAUGES {
+        return Err(TrajectoryError::TooManyGauges {
+            count: chunk.env_gauges.len(),
+        });
+    }
+    match chunk.env_gauges.iter().find(|(_, value)| !value.is_finite()) {
+        Some((name, value)) => Err(TrajectoryError::GaugeNonFinite {
+            name: name.clone(),
+            value: *value,
+        }),
         None => Ok(()),
     }
 }
@@ -400,6 +423,28 @@ mod tests {
                 .unwrap_err()
                 .to_string(),
             "truncated: expected 6 bytes, got 5"
+        );
+    }
+
+    #[test]
+    fn non_finite_or_too_many_gauges_are_refused_by_name() {
+        let mut gauges = chunk();
+        gauges.env_gauges.insert("Curriculum/penalty_scale".into(), 0.5);
+        assert_eq!(validate_trajectory_chunk(&gauges, &spec(), &student_only()), Ok(()));
+        gauges.env_gauges.insert("Env/non_finite_resets".into(), f64::NAN);
+        assert_eq!(
+            validate_trajectory_chunk(&gauges, &spec(), &student_only())
+                .unwrap_err()
+                .to_string(),
+            "env_gauges[\"Env/non_finite_resets\"]: non-finite value NaN"
+        );
+        let mut many = chunk();
+        many.env_gauges = (0..=MAX_ENV_GAUGES).map(|i| (format!("g{i}"), 0.0)).collect();
+        assert_eq!(
+            validate_trajectory_chunk(&many, &spec(), &student_only()),
+            Err(TrajectoryError::TooManyGauges {
+                count: MAX_ENV_GAUGES + 1
+            })
         );
     }
 

@@ -68,7 +68,7 @@ struct Cli {
 }
 
 /// Built-in clips of the standing family: what a standing tracker is asked to generalise to.
-const STANDING_PREFIXES: [&str; 5] = ["stand_", "wave_", "reach_", "torso_turn_", "squat_"];
+const STANDING_PREFIXES: [&str; 6] = ["stand_", "wave_", "reach_", "torso_turn_", "crouch_", "squat_"];
 
 /// A reference clip counts as standing when its pelvis travels less than this (m) ...
 const STANDING_MAX_TRAVEL_M: f64 = 0.5;
@@ -183,24 +183,13 @@ fn train(config: &RunConfig, out: &Path, trained_oracle: Option<&Path>) -> Resul
         Some(dir) => copy_oracle(dir, &out.join("oracle"))?,
         None => train_oracle(config, out, |it| {
             if it.iteration % 50 == 0 {
-                println!(
-                    "oracle {:>5} | {:>5.0} s | length {:>6.1} | survival {:.2} | lr {:.1e} | σ {:.3}",
-                    it.iteration,
-                    it.elapsed_s,
-                    it.episodes.mean_length,
-                    it.episodes.survival,
-                    it.stats.learning_rate,
-                    it.stats.mean_noise_std
-                );
+                println!("{}", it.line("oracle"));
             }
         })?,
     };
     distill_student(config, &oracle, out, |it| {
         if it.iteration % 50 == 0 {
-            println!(
-                "distill {:>5} | {:>5.0} s | length {:>6.1} | survival {:.2} | loss {:.4}",
-                it.iteration, it.elapsed_s, it.episodes.mean_length, it.episodes.survival, it.stats.mean_loss
-            );
+            println!("{}", it.line("distill"));
         }
     })?;
     Ok(())

@@ -1,12 +1,13 @@
-//! Single-process training: the vectorised environment and the learner in one process, phase after
-//! phase (oracle PPO, then DAgger distillation of the student). The distributed roles run the same
-//! loops split across processes; this is the reference they are measured against, and the quickest way
-//! to train on one machine.
+//! Training: the phase loop ([`phase`]) that `hover-train` runs in one process, phase after phase (oracle
+//! PPO, then DAgger distillation of the student), and that the learner process ([`role`]) runs on the
+//! actors' rollouts; this one process is the reference the distributed run is measured against, and the
+//! quickest way to train on one machine.
 
 mod distill;
 mod log;
 mod motions;
 mod oracle;
+pub mod phase;
 pub mod role;
 pub mod tensorboard;
 
@@ -14,11 +15,13 @@ use std::path::{Path, PathBuf};
 
 use hover_learner::Checkpoint;
 
-pub use distill::{distill_student, DistillIteration, LabelConversion};
+pub use distill::distill_student;
 pub use hover_config::{MotionSource, OracleConfig, PolicyObservation, RunConfig, RunConfigError, Schedule};
 pub use log::{tensorboard_tag, CsvLog, EpisodeSummary, ProgressLog, TENSORBOARD_DIR};
 pub use motions::load_motions;
-pub use oracle::{load_oracle, train_oracle, OracleIteration};
+pub use oracle::{load_oracle, train_oracle};
+pub use phase::student::LabelConversion;
+pub use phase::IterationRecord;
 
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
@@ -40,6 +43,8 @@ pub enum TrainError {
     Override(#[from] hover_core::overrides::OverrideError),
     #[error(transparent)]
     RunConfig(#[from] hover_config::RunConfigError),
+    #[error("rollout: {0}")]
+    Rollout(#[from] hover_actor::role::ActorError),
 }
 
 /// The acting policy's file inside a checkpoint directory: the `hover_core::policy` safetensors that

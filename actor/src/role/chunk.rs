@@ -52,6 +52,8 @@ pub struct Rollout {
     pub widths: Vec<(String, usize)>,
     pub steps: Vec<RolloutStep>,
     pub bootstrap: Vec<(String, Vec<f32>)>,
+    /// Where the environment stood after the last step, by curve column name (every chunk carries them).
+    pub env_gauges: Vec<(String, f64)>,
 }
 
 /// Identity of the chunks of one rollout.
@@ -141,6 +143,7 @@ fn encode_range(rollout: &Rollout, tag: &ChunkTag, start: usize, end: usize) -> 
         terminated: flags(&|s| &s.terminated).into(),
         truncated: flags(&|s| &s.truncated).into(),
         episodes: episodes(rollout, start, end),
+        env_gauges: rollout.env_gauges.iter().cloned().collect(),
         ..TrajectoryChunk::default()
     };
     if let Some(width) = rollout.width("critic") {

@@ -7,12 +7,14 @@ mod chunk;
 mod config;
 mod evaluation;
 mod gaussian;
+mod rollout;
 mod spec;
 mod worker;
 
-pub use chunk::{encode_rollout, Rollout, RolloutStep};
+pub use chunk::{encode_rollout, ChunkTag, Rollout, RolloutStep};
 pub use config::{phase_observations, RolloutConfig};
 pub use gaussian::{gaussian_log_prob, GaussianSampler};
+pub use rollout::{phase_env_config, seed_of, PhaseNetwork, PhaseRollouts};
 pub use spec::{env_spec, env_spec_hash};
 pub use worker::{run_actor, ActorOptions};
 

@@ -22,13 +22,13 @@ use tokio::sync::{mpsc, watch};
 use tokio_stream::wrappers::ReceiverStream;
 use tokio_stream::StreamExt;
 
-use super::chunk::{encode_rollout, ChunkTag, Rollout, RolloutStep};
-use super::config::{phase_observations, RolloutConfig};
+use super::chunk::{encode_rollout, ChunkTag};
+use super::config::RolloutConfig;
 use super::evaluation::EvaluationPhase;
-use super::gaussian::GaussianSampler;
+use super::rollout::{PhaseNetwork, PhaseRollouts};
 use super::spec::env_spec;
 use super::ActorError;
-use crate::env::{CurriculaState, VecEnv};
+use crate::env::CurriculaState;
 
 /// Largest policy the actor accepts (bytes).
 const MAX_POLICY_BYTES: u64 = 256 * 1024 * 1024;
@@ -298,7 +298,7 @@ struct PhaseRun<'a> {
     counters: &'a Arc<Mutex<Counters>>,
     epoch: u64,
     /// The network this phase trains, which alone may act in it.
-    network: &'static str,
+    network: PhaseNetwork,
     /// Whether one rollout of this actor holds all the steps of a learner update; otherwise other actors
     /// are expected to make up the rest.
     fills_a_batch: bool,
@@ -319,19 +319,18 @@ impl PhaseRun<'_> {
         let Some(mut held) = self.pull_phase_policy(&mut client, run).await? else {
             return Ok(());
         };
-        let mut env_config = self.config.env.clone();
-        if self.network != "oracle" {
-            // As `hover-train`'s distillation: the student acts around the default pose and its episodes
-            // end on the distance of the keypoints it is commanded.
-            env_config = env_config.for_student_policy();
-            env_config.track_masked_keypoints_only = true;
-        }
-        env_config.observations = phase_observations(&self.observations)?;
-        env_config.seed = env_config.seed.wrapping_add(seed_of(self.id));
         let motions = self.config.motions.load(self.model)?;
         let model = self.model.clone();
-        let mut env = tokio::task::block_in_place(|| VecEnv::new(&model, &env_config, motions))?;
-        let mut sampler = GaussianSampler::new(env_config.seed ^ 0x5eed);
+        let mut env = tokio::task::block_in_place(|| {
+            PhaseRollouts::new(
+                &model,
+                &self.config.env,
+                motions,
+                self.network,
+                &self.observations,
+                self.id,
+            )
+        })?;
         let saved = self.counters.lock().expect("counters lock").curricula.clone();
         if let Some((epoch, network, state)) = saved {
             if epoch == self.epoch && network == held.network {
@@ -361,7 +360,7 @@ impl PhaseRun<'_> {
         let mut window = CreditWindow::new(INITIAL_CREDIT);
         let steps = self.config.schedule.steps_per_env;
         // Synchronous PPO: one rollout per policy version, announced by the learner.
-        let mut announcements = if self.network == "oracle" && self.config.schedule.synchronous_ppo {
+        let mut announcements = if self.network == PhaseNetwork::Oracle && self.config.schedule.synchronous_ppo {
             Some(
                 client
                     .watch_policy(WatchPolicyRequest {})
@@ -393,8 +392,7 @@ impl PhaseRun<'_> {
                 }
             }
             let started = Instant::now();
-            let (rollout, env_seconds) =
-                tokio::task::block_in_place(|| roll_out(&mut env, &held, &mut sampler, steps, &self.observations))?;
+            let (rollout, env_seconds) = tokio::task::block_in_place(|| env.roll_out(&held.policy, steps))?;
             let tag = ChunkTag {
                 actor_id: self.id.to_string(),
                 policy_version: held.version,
@@ -498,7 +496,7 @@ impl PhaseRun<'_> {
             tokio::select! {
                 () = tokio::time::sleep_until(deadline) => return Ok(Wait::TimedOut),
                 announcement = announcements.next() => match announcement {
-                    Some(Ok(a)) if a.version > version && a.network == self.network => return Ok(Wait::Newer),
+                    Some(Ok(a)) if a.version > version && a.network == self.network.name() => return Ok(Wait::Newer),
                     Some(Ok(_)) => {}
                     Some(Err(status)) => return Err(rpc("WatchPolicy")(status)),
                     None => return Err(ActorError::Protocol("the learner closed the policy announcements".into())),
@@ -523,7 +521,7 @@ impl PhaseRun<'_> {
     ) -> Result<Option<HeldPolicy>, ActorError> {
         loop {
             let held = pull_policy(client).await?;
-            if held.network == self.network {
+            if held.network == self.network.name() {
                 return Ok(Some(held));
             }
             if self.should_stop(run) {
@@ -583,13 +581,6 @@ async fn next_ack(acks: &mut tonic::Streaming<TrajectoryAck>) -> Result<Trajecto
     }
 }
 
-/// A per-actor seed offset, so that actors of one run do not repeat each other's episodes.
-fn seed_of(id: &str) -> u64 {
-    id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
-    })
-}
-
 async fn pull_policy(client: &mut LearnerClient<AuthChannel>) -> Result<HeldPolicy, ActorError> {
     let stream = client
         .get_policy(GetPolicyRequest { min_version: 0 })
@@ -612,94 +603,10 @@ enum Wait {
 }
 
 /// The network a training phase trains: PPO the oracle, DAgger the student.
-fn phase_network(kind: PhaseKind) -> &'static str {
+fn phase_network(kind: PhaseKind) -> PhaseNetwork {
     if kind == PhaseKind::DistillDagger {
-        "student"
+        PhaseNetwork::Student
     } else {
-        "oracle"
+        PhaseNetwork::Oracle
     }
-}
-
-/// The layout the policy reads: the teacher observation for the oracle, the student's otherwise.
-fn policy_input(network: &str) -> &'static str {
-    if network == "oracle" {
-        "teacher"
-    } else {
-        "student"
-    }
-}
-
-/// Steps every environment `steps` times; returns the rollout and the seconds spent inside the
-/// environment.
-fn roll_out(
-    env: &mut VecEnv,
-    held: &HeldPolicy,
-    sampler: &mut GaussianSampler,
-    steps: usize,
-    names: &[String],
-) -> Result<(Rollout, f64), ActorError> {
-    let n = env.num_envs();
-    let input = policy_input(&held.network);
-    let observations_of = |env: &VecEnv| -> Vec<(String, Vec<f32>)> {
-        names
-            .iter()
-            .map(|name| {
-                let b = env.buffers();
-                let values = match name.as_str() {
-                    "teacher" => &b.teacher,
-                    "critic" => &b.critic,
-                    "reference_action" => &b.reference_action,
-                    _ => &b.student,
-                };
-                (name.clone(), values.clone())
-            })
-            .collect()
-    };
-    let widths: Vec<(String, usize)> = observations_of(env)
-        .into_iter()
-        .map(|(name, values)| (name, values.len() / n))
-        .collect();
-    if !widths.iter().any(|(name, _)| name == input) {
-        return Err(ActorError::Protocol(format!(
-            "the {} policy reads {input:?}, which this phase does not provide",
-            held.network
-        )));
-    }
-    let mut rollout = Rollout {
-        envs: n,
-        action_size: env.num_actions(),
-        widths,
-        ..Rollout::default()
-    };
-    let critic = names.iter().any(|name| name == "critic");
-    let mut env_seconds = 0.0;
-    for _ in 0..steps {
-        let observations = observations_of(env);
-        let policy_obs = &observations
-            .iter()
-            .find(|(name, _)| name == input)
-            .expect("checked above")
-            .1;
-        let means = held.policy.forward(policy_obs, n)?;
-        let (actions, distribution) = match held.policy.log_std() {
-            Some(log_std) => {
-                let (actions, log_probs) = sampler.sample(&means, log_std);
-                let stds: Vec<f32> = (0..n).flat_map(|_| log_std.iter().map(|s| s.exp())).collect();
-                (actions, Some((log_probs, means, stds)))
-            }
-            None => (means, None),
-        };
-        let started = Instant::now();
-        let out = env.step(&actions)?;
-        env_seconds += started.elapsed().as_secs_f64();
-        let mut step = RolloutStep::record(observations, actions, out, critic);
-        if let Some((log_probs, means, stds)) = distribution {
-            step.log_probs = Some(log_probs);
-            step.action_means = Some(means);
-            step.action_stds = Some(stds);
-        }
-        rollout.steps.push(step);
-    }
-    rollout.bootstrap = observations_of(env);
-    Ok((rollout, env_seconds))
 }

@@ -2,7 +2,7 @@
 //! run's name, schedule and `[evaluation]` table.
 
 use hover_actor::eval::EvalPhaseConfig;
-use hover_config::{RunConfig, RunConfigError};
+use hover_config::{PolicyObservation, RunConfig, RunConfigError};
 use hover_proto::PhaseKind;
 
 use super::RuntimeError;
@@ -56,31 +56,39 @@ impl RunPlan {
                 message: format!("[evaluation]: {e}"),
             })?;
         let names = |list: &[&str]| list.iter().map(|s| s.to_string()).collect();
+        let oracle = PhasePlan {
+            name: "oracle".into(),
+            kind: PhaseKind::OraclePpo,
+            target_iterations: s.oracle_iterations,
+            minutes: s.oracle_minutes,
+            observations: match config.oracle.observation {
+                PolicyObservation::Teacher => names(&["teacher", "critic"]),
+                PolicyObservation::Student => names(&["student", "critic"]),
+            },
+        };
+        let distill = PhasePlan {
+            name: "distill".into(),
+            kind: PhaseKind::DistillDagger,
+            target_iterations: s.distill_iterations,
+            minutes: s.distill_minutes,
+            observations: names(&["teacher", "student", "reference_action"]),
+        };
+        let evaluation = PhasePlan {
+            name: "evaluation".into(),
+            kind: PhaseKind::Evaluation,
+            target_iterations: 1,
+            minutes: 0.0,
+            observations: Vec::new(),
+        };
+        // An RL baseline (PPO on the student observation) has no oracle to distil: its PPO policy is what
+        // the evaluation evaluates.
+        let phases = match config.oracle.observation {
+            PolicyObservation::Teacher => vec![oracle, distill, evaluation],
+            PolicyObservation::Student => vec![oracle, evaluation],
+        };
         Ok(RunPlan {
             name: config.name.clone(),
-            phases: vec![
-                PhasePlan {
-                    name: "oracle".into(),
-                    kind: PhaseKind::OraclePpo,
-                    target_iterations: s.oracle_iterations,
-                    minutes: s.oracle_minutes,
-                    observations: names(&["teacher", "critic"]),
-                },
-                PhasePlan {
-                    name: "distill".into(),
-                    kind: PhaseKind::DistillDagger,
-                    target_iterations: s.distill_iterations,
-                    minutes: s.distill_minutes,
-                    observations: names(&["teacher", "student", "reference_action"]),
-                },
-                PhasePlan {
-                    name: "evaluation".into(),
-                    kind: PhaseKind::Evaluation,
-                    target_iterations: 1,
-                    minutes: 0.0,
-                    observations: Vec::new(),
-                },
-            ],
+            phases,
             config_toml: text.to_string(),
             evaluation: config.evaluation.clone(),
         })
@@ -102,6 +110,22 @@ mod tests {
         let targets: Vec<u64> = plan.phases.iter().map(|p| p.target_iterations).collect();
         assert_eq!(targets, vec![3, 2, 1]);
         assert_eq!(plan.phases[1].kind, PhaseKind::DistillDagger);
+    }
+
+    #[test]
+    fn a_baseline_run_trains_ppo_on_the_student_observation_and_evaluates_it() {
+        let plan = RunPlan::from_toml("[oracle]\nobservation = \"student\"\n", "baseline.toml").unwrap();
+        let kinds: Vec<PhaseKind> = plan.phases.iter().map(|p| p.kind).collect();
+        assert_eq!(kinds, vec![PhaseKind::OraclePpo, PhaseKind::Evaluation]);
+        assert_eq!(
+            plan.phases[0].observations,
+            vec!["student".to_string(), "critic".to_string()]
+        );
+        let oracle = RunPlan::from_toml("", "oracle.toml").unwrap();
+        assert_eq!(
+            oracle.phases[0].observations,
+            vec!["teacher".to_string(), "critic".to_string()]
+        );
     }
 
     #[test]

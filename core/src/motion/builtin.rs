@@ -357,6 +357,8 @@ fn plans(model: &RobotModel) -> Vec<Plan> {
         });
     }
 
+    plans.extend(crouches(model));
+
     // Torso turns.
     for (amplitude, period) in [(0.5, 3.0), (0.8, 4.0), (1.0, 5.0), (0.6, 2.0)] {
         let u = upper();
@@ -422,6 +424,118 @@ fn plans(model: &RobotModel) -> Vec<Plan> {
             gait(speed, turn_rate, 1.8, 0.07),
             upper(),
         ));
+    }
+    plans
+}
+
+/// 0 until `start`, up to 1 over `ramp` seconds, held for `hold`, back to 0 over `ramp`.
+fn dip(t: f64, start: f64, ramp: f64, hold: f64) -> f64 {
+    smoothstep((t - start) / ramp) * smoothstep((start + 2.0 * ramp + hold - t) / ramp)
+}
+
+/// Crouches: the knees bent in other ways than the squats' (which stay out of the standing training
+/// set, as held-out clips): a hand picking something up from low in front, knee bobs under a wave, a
+/// torso turn in a crouch, both arms raised from a crouch.
+fn crouches(model: &RobotModel) -> Vec<Plan> {
+    let mut plans = Vec::new();
+    for (side, depth) in [(0usize, 0.22), (1, 0.28)] {
+        let u = Upper::new(model);
+        let lowered = move |t: f64| dip(t, 0.5, 1.5, 1.0);
+        plans.push(Plan {
+            name: format!("crouch_pick_{}_{:.0}cm", ["left", "right"][side], depth * 100.0),
+            duration: 5.5,
+            pelvis: standing_pelvis(
+                move |t| STAND_HEIGHT - depth * lowered(t),
+                move |t| 1.6 * depth * lowered(t),
+            ),
+            feet: planted_feet(),
+            upper: Box::new(move |t, q| {
+                let a = lowered(t);
+                for s in 0..2 {
+                    u.rest_arm(q, s);
+                }
+                let d = |i: usize| u.default_q[u.arms[side][i]];
+                u.set_arm(q, side, d(0) - 0.9 * a, d(1).abs() + 0.15 * a, 0.0, d(3) - 0.2 * a);
+            }),
+        });
+    }
+    for (side, depth, frequency) in [(0usize, 0.06, 0.8), (1, 0.1, 1.2)] {
+        let u = Upper::new(model);
+        let duration = 6.0;
+        let bob = move |t: f64| (PI * frequency * t).sin().powi(2) * smoothstep(t) * smoothstep(duration - t);
+        plans.push(Plan {
+            name: format!("crouch_bob_wave_{}", ["left", "right"][side]),
+            duration,
+            pelvis: standing_pelvis(move |t| STAND_HEIGHT - depth * bob(t), move |t| 0.8 * depth * bob(t)),
+            feet: planted_feet(),
+            upper: Box::new(move |t, q| {
+                let raise = smoothstep(t / 0.8) * smoothstep((duration - t) / 0.8);
+                let wave = 0.4 * (2.0 * PI * 1.5 * t).sin();
+                for s in 0..2 {
+                    u.rest_arm(q, s);
+                }
+                u.set_arm(
+                    q,
+                    side,
+                    0.28 - 0.5 * raise,
+                    0.2 + 1.1 * raise,
+                    0.0,
+                    0.52 - 1.5 * raise + wave * raise,
+                );
+            }),
+        });
+    }
+    {
+        let u = Upper::new(model);
+        let (depth, period, amplitude) = (0.18, 3.0, 0.6);
+        let lowered = move |t: f64| dip(t, 0.3, 1.2, 4.5);
+        plans.push(Plan {
+            name: format!("crouch_turn_{:.0}cm", depth * 100.0),
+            duration: 7.5,
+            pelvis: standing_pelvis(
+                move |t| STAND_HEIGHT - depth * lowered(t),
+                move |t| 1.2 * depth * lowered(t),
+            ),
+            feet: planted_feet(),
+            upper: Box::new(move |t, q| {
+                for side in 0..2 {
+                    u.rest_arm(q, side);
+                    let d = |i: usize| u.default_q[u.arms[side][i]];
+                    u.set_arm(q, side, d(0) - 0.4, d(1).abs() + 0.2, 0.0, d(3) + 0.2);
+                }
+                let turning = smoothstep((t - 1.5) / 0.5) * smoothstep((6.0 - t) / 0.5);
+                q[u.torso] = amplitude * (2.0 * PI * (t - 1.5) / period).sin() * turning;
+            }),
+        });
+    }
+    {
+        let u = Upper::new(model);
+        let depth = 0.12;
+        let lowered = move |t: f64| dip(t, 0.3, 1.0, 3.5);
+        plans.push(Plan {
+            name: format!("crouch_arms_up_{:.0}cm", depth * 100.0),
+            duration: 6.0,
+            pelvis: standing_pelvis(
+                move |t| STAND_HEIGHT - depth * lowered(t),
+                move |t| 1.0 * depth * lowered(t),
+            ),
+            feet: planted_feet(),
+            upper: Box::new(move |t, q| {
+                let up = dip(t, 1.3, 0.8, 1.9);
+                for side in 0..2 {
+                    u.rest_arm(q, side);
+                    let d = |i: usize| u.default_q[u.arms[side][i]];
+                    u.set_arm(
+                        q,
+                        side,
+                        d(0) + (-2.4 - d(0)) * up,
+                        d(1).abs() + 0.2 * up,
+                        0.0,
+                        d(3) + (1.0 - d(3)) * up,
+                    );
+                }
+            }),
+        });
     }
     plans
 }

@@ -91,6 +91,7 @@ pub fn valid_chunk(steps: u32, envs: u32) -> TrajectoryChunk {
             total_reward: 3.5,
             ..Default::default()
         }],
+        env_gauges: Default::default(),
     }
 }
 

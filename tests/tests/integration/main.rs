@@ -17,6 +17,7 @@ mod interop_tensorboard;
 mod learner_kill_resumes;
 mod local_run_ends_with_its_evaluation;
 mod local_run_keeps_the_token_off_argv;
+mod one_phase_loop_both_ways;
 mod roles_in_network_namespaces;
 mod synchronous_ppo_drops_no_rollout;
 mod tls_end_to_end_run;

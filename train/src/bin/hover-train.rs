@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::Parser;
 use hover_learner::PpoLearner;
-use hover_train::{distill_student, load_oracle, train_oracle, RunConfig};
+use hover_train::{distill_student, load_oracle, train_oracle, IterationRecord, RunConfig};
 
 #[derive(Parser)]
 #[command(
@@ -68,68 +68,72 @@ fn main() -> anyhow::Result<()> {
     if cli.phases == Phases::Oracle {
         return Ok(());
     }
-    let mut student_curve = Vec::new();
+    let student_curve = Curve::new(&["Train/mean_episode_length", "Train/survival", "Loss/distillation"]);
+    let mut rows = Vec::new();
     distill_student(&config, &oracle, &cli.out, |it| {
-        student_curve.push([it.episodes.mean_length, it.episodes.survival, it.stats.mean_loss]);
-        println!(
-            "distill {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | loss {:>8.4} | {:>5.0} steps/s",
-            it.iteration,
-            it.elapsed_s,
-            it.episodes.mean_return,
-            it.episodes.mean_length,
-            it.episodes.survival,
-            it.stats.mean_loss,
-            it.fps
-        );
+        rows.push(student_curve.row(it));
+        println!("{}", it.line("distill"));
     })?;
-    print_change("distill", &["episode length", "survival", "loss"], &student_curve);
+    student_curve.print_change("distill", &rows);
     Ok(())
 }
 
 /// Trains the oracle, printing one line per iteration and how its curves moved.
 fn train_oracle_reporting(config: &RunConfig, out: &Path) -> anyhow::Result<PpoLearner> {
-    let mut oracle_curve = Vec::new();
+    let oracle_curve = Curve::new(&[
+        "Train/mean_episode_length",
+        "Train/mean_tracking_reward",
+        "Train/survival",
+    ]);
+    let mut rows = Vec::new();
     let oracle = train_oracle(config, out, |it| {
-        oracle_curve.push([it.episodes.mean_length, it.mean_tracking_reward, it.episodes.survival]);
+        rows.push(oracle_curve.row(it));
         println!(
-            "oracle {:>5} | {:>6.0} s | return {:>8.2} | length {:>6.1} | survival {:>4.2} | tracking/step {:>6.3} | \
-             value loss {:>8.4} | kl {:>6.4} | lr {:.1e} | {:>5.0} steps/s",
-            it.iteration,
-            it.elapsed_s,
-            it.episodes.mean_return,
-            it.episodes.mean_length,
-            it.episodes.survival,
-            it.mean_tracking_reward,
-            it.stats.mean_value_loss,
-            it.stats.mean_kl,
-            it.stats.learning_rate,
-            it.fps
+            "{} | lr {:.1e} | σ {:.3}",
+            it.line("oracle"),
+            it.value("Loss/learning_rate").unwrap_or(f64::NAN),
+            it.value("Policy/mean_noise_std").unwrap_or(f64::NAN)
         );
     })?;
-    print_change(
-        "oracle",
-        &["episode length", "tracking/step", "survival"],
-        &oracle_curve,
-    );
+    oracle_curve.print_change("oracle", &rows);
     Ok(oracle)
 }
 
-/// How a phase's curves moved: the mean of its first tenth of iterations against its last tenth.
-fn print_change<const N: usize>(phase: &str, names: &[&str; N], curve: &[[f64; N]]) {
-    let window = (curve.len() / 10).max(1);
-    if curve.len() < 2 * window {
-        return;
+/// Columns of a phase's curve whose change over the phase is printed at its end.
+struct Curve<'a> {
+    columns: &'a [&'a str],
+}
+
+impl<'a> Curve<'a> {
+    fn new(columns: &'a [&'a str]) -> Self {
+        Curve { columns }
     }
-    let mean = |rows: &[[f64; N]], k: usize| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64;
-    let (first, last) = (&curve[..window], &curve[curve.len() - window..]);
-    let changes: Vec<String> = names
-        .iter()
-        .enumerate()
-        .map(|(k, name)| format!("{name} {:.3} → {:.3}", mean(first, k), mean(last, k)))
-        .collect();
-    println!(
-        "{phase}: first {window} vs last {window} of {} iterations: {}",
-        curve.len(),
-        changes.join(", ")
-    );
+
+    fn row(&self, record: &IterationRecord) -> Vec<f64> {
+        self.columns
+            .iter()
+            .map(|c| record.value(c).unwrap_or(f64::NAN))
+            .collect()
+    }
+
+    /// How the columns moved: the mean of the phase's first tenth of iterations against its last tenth.
+    fn print_change(&self, phase: &str, rows: &[Vec<f64>]) {
+        let window = (rows.len() / 10).max(1);
+        if rows.len() < 2 * window {
+            return;
+        }
+        let mean = |part: &[Vec<f64>], k: usize| part.iter().map(|r| r[k]).sum::<f64>() / part.len() as f64;
+        let (first, last) = (&rows[..window], &rows[rows.len() - window..]);
+        let changes: Vec<String> = self
+            .columns
+            .iter()
+            .enumerate()
+            .map(|(k, name)| format!("{name} {:.3} → {:.3}", mean(first, k), mean(last, k)))
+            .collect();
+        println!(
+            "{phase}: first {window} vs last {window} of {} iterations: {}",
+            rows.len(),
+            changes.join(", ")
+        );
+    }
 }

@@ -28,9 +28,13 @@ fn flags(bytes: &[u8]) -> Vec<bool> {
     bytes.iter().map(|b| *b == 1).collect()
 }
 
-/// A PPO batch from validated chunks; values come from the learner's critic on arrival (the actors have
-/// no critic).
-pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result<RolloutBatch, LearnerError> {
+/// A PPO batch from validated chunks, the policy's observations read from layout `input`; values come
+/// from the learner's critic on arrival (the actors have no critic).
+pub fn rollout_batch(
+    chunks: &[TrajectoryChunk],
+    learner: &PpoLearner,
+    input: &str,
+) -> Result<RolloutBatch, LearnerError> {
     let steps = chunks.first().map(|c| c.steps as usize).unwrap_or(0);
     let dims = *learner.dims();
     let bad = |reason: String| LearnerError::Batch {
@@ -48,7 +52,7 @@ pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result
                 .map(|t| t.to_f32_vec())
                 .ok_or_else(|| bad(format!("{field} missing")))
         };
-        let teacher = named(&chunk.observations, "teacher").map_err(bad)?.to_f32_vec();
+        let policy_observations = named(&chunk.observations, input).map_err(bad)?.to_f32_vec();
         let critic = named(&chunk.observations, "critic").map_err(bad)?.to_f32_vec();
         let values = learner.values(&critic, steps * n)?;
         let chunk_truncated = flags(&chunk.truncated);
@@ -69,7 +73,7 @@ pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result
             .to_f32_vec();
         last_values.extend(learner.values(&bootstrap, n)?);
         let fields = [
-            teacher,
+            policy_observations,
             critic,
             tensor(&chunk.actions, "actions")?,
             tensor(&chunk.log_probs, "log_probs")?,
@@ -113,7 +117,7 @@ pub fn rollout_batch(chunks: &[TrajectoryChunk], learner: &PpoLearner) -> Result
 pub fn distillation_batch(
     chunks: &[TrajectoryChunk],
     oracle: &PpoLearner,
-    labels_of: &crate::distill::LabelConversion,
+    labels_of: &crate::LabelConversion,
 ) -> Result<DistillationBatch, LearnerError> {
     let mut batch = DistillationBatch::default();
     for chunk in chunks {

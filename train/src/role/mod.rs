@@ -8,10 +8,7 @@
 //! free of transports and of the simulator.
 
 mod assemble;
-mod distill_phase;
 mod link;
-mod oracle_phase;
-mod phase_learner;
 mod phases;
 mod service;
 

@@ -1,6 +1,7 @@
-//! The learner's training loop: follows the coordinator's phases, resumes from the newest checkpoint of
-//! the running phase, trains on the actors' chunks, publishes versions, uploads checkpoints, and ends a
-//! phase by uploading its phase-end checkpoint (the coordinator then moves the run on).
+//! The learner process's side of the phase loop ([`crate::phase::run_phase`]): follows the coordinator's
+//! phases, resumes from the newest checkpoint of the running phase, gathers the actors' chunks,
+//! publishes versions, uploads checkpoints, and ends a phase by uploading its phase-end checkpoint (the
+//! coordinator then moves the run on).
 
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
@@ -8,19 +9,20 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bytes::Bytes;
 use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
-use hover_learner::{Checkpoint, CheckpointManifest};
+use hover_learner::{Checkpoint, CheckpointManifest, PpoLearner};
 use hover_proto::trajectory::{chunk_digest, TrajectoryRequirements};
 use hover_proto::{CheckpointMeta, PhaseKind, PhaseState, RunState, RunStatus, TrajectoryChunk};
 use prost::Message;
 use tokio::sync::mpsc;
 
-use super::distill_phase::StudentLearner;
 use super::link::{self, Client, Report};
-use super::oracle_phase::OracleLearner;
-use super::phase_learner::PhaseLearner;
 use super::service::{is_stale, IntakeRules, Published, Shared};
 use super::{LearnerOptions, RoleError, RunWatch};
 use crate::log::ProgressLog;
+use crate::phase::{
+    curve_columns, phase_schedule, run_phase, Gathered, IterationRecord, OracleLearner, PhaseEnd, PhaseHost,
+    PhaseLearner, StudentLearner,
+};
 use crate::{RunConfig, POLICY_FILE};
 
 /// Names of a learner checkpoint's files inside a store checkpoint.
@@ -35,17 +37,6 @@ pub struct Context {
     pub report: Arc<Mutex<Report>>,
     pub runtime: tokio::runtime::Handle,
 }
-
-/// Columns every phase's curve starts with.
-const LEADING_COLUMNS: [&str; 4] = [
-    "iteration",
-    "Train/mean_reward",
-    "Train/mean_episode_length",
-    "Train/survival",
-];
-
-/// Columns every phase's curve ends with.
-const TRAILING_COLUMNS: [&str; 3] = ["Perf/total_fps", "Perf/policy_lag", "Perf/stale_chunks"];
 
 /// Follows the run until it completes.
 pub fn follow(
@@ -68,8 +59,14 @@ pub fn follow(
             }
         }
         match phase.kind() {
-            PhaseKind::OraclePpo => run_phase::<OracleLearner>(context, &state, &mut chunks, &mut run)?,
-            PhaseKind::DistillDagger => run_phase::<StudentLearner>(context, &state, &mut chunks, &mut run)?,
+            PhaseKind::OraclePpo => {
+                let learner = start_oracle(context, &phase)?;
+                follow_phase(context, learner, &state, &mut chunks, &mut run)?;
+            }
+            PhaseKind::DistillDagger => {
+                let learner = start_student(context, &phase)?;
+                follow_phase(context, learner, &state, &mut chunks, &mut run)?;
+            }
             _ => {
                 close_intake(context);
                 wait_for_change(context, &mut run);
@@ -242,20 +239,6 @@ fn gather(
     Some((batch, lag))
 }
 
-/// Episode means over the chunks' finished episodes: return, length, survival.
-fn episode_means(chunks: &[TrajectoryChunk]) -> (f64, f64, f64) {
-    let episodes: Vec<_> = chunks.iter().flat_map(|c| c.episodes.iter()).collect();
-    if episodes.is_empty() {
-        return (0.0, 0.0, 0.0);
-    }
-    let n = episodes.len() as f64;
-    (
-        episodes.iter().map(|e| f64::from(e.total_reward)).sum::<f64>() / n,
-        episodes.iter().map(|e| f64::from(e.length)).sum::<f64>() / n,
-        episodes.iter().filter(|e| e.survived).count() as f64 / n,
-    )
-}
-
 fn report(context: &Context, version: u64, gauges: &[(&str, f64)]) {
     let mut report = context.report.lock().expect("report lock");
     report.stats.policy_version = version;
@@ -277,47 +260,53 @@ fn wait_for_next_phase(context: &Context, epoch: u64, run: &mut RunWatch) {
     }
 }
 
-/// The learner of `phase`: resumed from the newest checkpoint of the phase in the store, or new.
-pub(super) fn resume_or_new<L>(
-    context: &Context,
-    phase: &PhaseState,
-    resume: impl FnOnce(&Checkpoint) -> Result<L, RoleError>,
-    new: impl FnOnce() -> Result<L, RoleError>,
-) -> Result<L, RoleError> {
-    match newest_checkpoint(context, &phase.name)? {
-        Some((meta, checkpoint)) => {
-            tracing::info!(
-                phase = %phase.name,
-                checkpoint = %meta.id,
-                iteration = meta.iteration,
-                "resuming from checkpoint"
-            );
-            resume(&checkpoint)
-        }
-        None => new(),
+/// The newest checkpoint of `phase` in the store, logged, or `None` for a phase that starts new.
+fn resume_from(context: &Context, phase: &PhaseState) -> Result<Option<Checkpoint>, RoleError> {
+    let newest = newest_checkpoint(context, &phase.name)?;
+    if let Some((meta, _)) = &newest {
+        tracing::info!(
+            phase = %phase.name,
+            checkpoint = %meta.id,
+            iteration = meta.iteration,
+            "resuming from checkpoint"
+        );
     }
+    Ok(newest.map(|(_, checkpoint)| checkpoint))
 }
 
-/// One phase of the run, whatever its learner: publish the acting policy, end the phase when its target
-/// is reached or the coordinator asks (uploading the phase-end checkpoint), else gather a batch, update,
-/// write the curve's row and upload a checkpoint on the schedule. Returns when the run has moved on.
-fn run_phase<L: PhaseLearner>(
+/// The PPO learner of `phase`: resumed from the phase's newest checkpoint, or new.
+fn start_oracle(context: &Context, phase: &PhaseState) -> Result<OracleLearner, RoleError> {
+    let observation = context.config.oracle.observation;
+    Ok(match resume_from(context, phase)? {
+        Some(checkpoint) => OracleLearner::resume(&checkpoint, observation)?,
+        None => OracleLearner::new(context.config.ppo.clone(), observation, &context.shared.spec)?,
+    })
+}
+
+/// The DAgger learner of `phase`, labelled by the newest oracle checkpoint in the store.
+fn start_student(context: &Context, phase: &PhaseState) -> Result<StudentLearner, RoleError> {
+    let (oracle_meta, oracle_checkpoint) = newest_checkpoint(context, "oracle")?
+        .ok_or_else(|| RoleError::Protocol("distillation needs an oracle checkpoint, and the store has none".into()))?;
+    let oracle = PpoLearner::from_checkpoint(&oracle_checkpoint)?;
+    tracing::info!(oracle_checkpoint = %oracle_meta.id, "distilling");
+    let env = &context.config.env;
+    Ok(match resume_from(context, phase)? {
+        Some(checkpoint) => StudentLearner::resume(&checkpoint, oracle, env)?,
+        None => StudentLearner::new(context.config.dagger.clone(), oracle, env, &context.shared.spec)?,
+    })
+}
+
+/// Runs the phase loop for `learner` on the actors' chunks until the run moves on.
+fn follow_phase<L: PhaseLearner>(
     context: &Context,
+    mut learner: L,
     state: &RunState,
     chunks: &mut mpsc::Receiver<TrajectoryChunk>,
     run: &mut RunWatch,
 ) -> Result<(), RoleError> {
     let phase = state.phase.clone().unwrap_or_default();
-    let config = &context.config;
-    let mut learner = L::start(context, &phase)?;
-    let target = phase.target_iterations;
-    let base = version_base();
-    let columns: Vec<&str> = LEADING_COLUMNS
-        .iter()
-        .chain(L::COLUMNS)
-        .chain(&TRAILING_COLUMNS)
-        .copied()
-        .collect();
+    let columns = curve_columns::<L>();
+    let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
     let mut progress = ProgressLog::append(&context.options.out, L::CURVE, &columns)?;
     // Off-policy phases take any version this learner published; a version newer than the latest
     // (published before a restart) stays stale.
@@ -326,71 +315,117 @@ fn run_phase<L: PhaseLearner>(
     } else {
         u64::MAX
     };
-    open_intake(context, state.epoch, L::requirements(), max_policy_lag, chunks);
-    let samples = config.env.num_envs * config.schedule.steps_per_env;
-    loop {
-        let version = base + learner.iteration();
+    open_intake(context, state.epoch, learner.requirements(), max_policy_lag, chunks);
+    let mut host = ActorsHost {
+        context,
+        phase: phase.clone(),
+        network: L::NETWORK.name(),
+        epoch: state.epoch,
+        version_base: version_base(),
+        max_policy_lag,
+        chunks,
+        run,
+    };
+    let schedule = phase_schedule(&context.config, phase.target_iterations);
+    run_phase(&mut learner, &mut host, &mut progress, schedule, |_| {})?;
+    Ok(())
+}
+
+/// The phase loop's host in the learner process: the actors' chunks, the coordinator's store and phase
+/// ends.
+struct ActorsHost<'a> {
+    context: &'a Context,
+    phase: PhaseState,
+    network: &'static str,
+    epoch: u64,
+    version_base: u64,
+    max_policy_lag: u64,
+    chunks: &'a mut mpsc::Receiver<TrajectoryChunk>,
+    run: &'a mut RunWatch,
+}
+
+impl PhaseHost for ActorsHost<'_> {
+    type Error = RoleError;
+
+    fn publish(&mut self, iteration: u64, policy: Vec<u8>) -> Result<(), RoleError> {
         publish(
-            context,
-            version,
-            L::NETWORK,
-            learner.iteration(),
-            learner.export_acting_policy()?,
-        );
-        let current = run.borrow().clone();
-        if current.epoch != state.epoch {
-            return Ok(());
-        }
-        if phase_should_end(&current, target, learner.iteration()) {
-            close_intake(context);
-            upload(
-                context,
-                &phase,
-                learner.iteration(),
-                true,
-                &learner.checkpoint()?,
-                learner.export_acting_policy()?,
-            )?;
-            wait_for_next_phase(context, state.epoch, run);
-            return Ok(());
-        }
-        let started = Instant::now();
-        let Some((batch_chunks, lag)) = gather(context, state.epoch, samples, max_policy_lag, chunks, run) else {
-            if run.borrow().status() == RunStatus::Paused {
-                wait_for_change(context, run);
-            }
-            continue;
-        };
-        let update = learner.update(&batch_chunks)?;
-        let iteration = learner.iteration();
-        let fps = update.samples as f64 / started.elapsed().as_secs_f64();
-        let (mean_return, mean_length, survival) = episode_means(&batch_chunks);
-        let stale = context.shared.counters.stale.load(Ordering::Relaxed) as f64;
-        debug_assert_eq!(update.values.len(), L::COLUMNS.len());
-        let row: Vec<f64> = [iteration as f64, mean_return, mean_length, survival]
-            .into_iter()
-            .chain(update.values)
-            .chain([fps, lag, stale])
-            .collect();
-        progress.row(&row)?;
-        tracing::info!(
-            phase = %phase.name,
+            self.context,
+            self.version_base + iteration,
+            self.network,
             iteration,
-            target,
+            policy,
+        );
+        Ok(())
+    }
+
+    fn phase_end(&mut self, iteration: u64) -> PhaseEnd {
+        let current = self.run.borrow().clone();
+        if current.epoch != self.epoch {
+            PhaseEnd::Left
+        } else if phase_should_end(&current, self.phase.target_iterations, iteration) {
+            PhaseEnd::Reached
+        } else {
+            PhaseEnd::Continue
+        }
+    }
+
+    fn gather(&mut self, samples: usize) -> Result<Option<Gathered>, RoleError> {
+        let gathered = gather(
+            self.context,
+            self.epoch,
+            samples,
+            self.max_policy_lag,
+            self.chunks,
+            self.run,
+        );
+        if gathered.is_none() && self.run.borrow().status() == RunStatus::Paused {
+            wait_for_change(self.context, self.run);
+        }
+        Ok(gathered.map(|(chunks, policy_lag)| Gathered {
+            chunks,
+            policy_lag,
+            stale_chunks: self.context.shared.counters.stale.load(Ordering::Relaxed),
+        }))
+    }
+
+    fn save(&mut self, iteration: u64, checkpoint: &Checkpoint, policy: Vec<u8>) -> Result<(), RoleError> {
+        upload(self.context, &self.phase, iteration, false, checkpoint, policy)?;
+        Ok(())
+    }
+
+    fn end_phase(&mut self, iteration: u64, checkpoint: &Checkpoint, policy: Vec<u8>) -> Result<(), RoleError> {
+        close_intake(self.context);
+        upload(self.context, &self.phase, iteration, true, checkpoint, policy)?;
+        wait_for_next_phase(self.context, self.epoch, self.run);
+        Ok(())
+    }
+
+    fn after_update(&mut self, record: &IterationRecord, chunks: &[TrajectoryChunk]) {
+        let value = |column: &str| record.value(column).unwrap_or(0.0);
+        let (mean_return, mean_length) = (value("Train/mean_reward"), value("Train/mean_episode_length"));
+        let (fps, lag, stale) = (
+            value("Perf/total_fps"),
+            value("Perf/policy_lag"),
+            value("Perf/stale_chunks"),
+        );
+        tracing::info!(
+            phase = %self.phase.name,
+            iteration = record.iteration,
+            target = self.phase.target_iterations,
             mean_return,
             mean_length,
-            update = %update.summary,
+            update = %record.summary,
             steps_per_s = fps.round(),
             policy_lag = lag,
             stale,
-            chunks = %batch_chunks.iter().map(chunk_digest).collect::<Vec<_>>().join(","),
+            chunks = %chunks.iter().map(chunk_digest).collect::<Vec<_>>().join(","),
             "iteration"
         );
         report(
-            context,
-            base + iteration,
+            self.context,
+            self.version_base + record.iteration,
             &[
-                ("iteration", iteration as f64),
+                ("iteration", record.iteration as f64),
                 ("mean_reward", mean_return),
                 ("mean_episode_length", mean_length),
                 ("fps", fps),
@@ -398,16 +433,5 @@ fn run_phase<L: PhaseLearner>(
                 ("stale_chunks", stale),
             ],
         );
-        let interval = config.schedule.checkpoint_interval;
-        if interval > 0 && iteration % interval == 0 && iteration < target {
-            upload(
-                context,
-                &phase,
-                iteration,
-                false,
-                &learner.checkpoint()?,
-                learner.export_acting_policy()?,
-            )?;
-        }
     }
 }

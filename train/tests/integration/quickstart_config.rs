@@ -38,7 +38,7 @@ fn tiny_run_trains_distils_and_checkpoints() {
     let mut distill_iterations = 0;
     distill_student(&config, &oracle, out.path(), |it| {
         distill_iterations += 1;
-        assert!(it.stats.mean_loss.is_finite());
+        assert!(it.value("Loss/distillation").is_some_and(f64::is_finite));
     })
     .unwrap();
     assert_eq!(distill_iterations, 2);

@@ -23,6 +23,7 @@ fn builtin_library_has_every_kind_in_several_clips() {
         "wave",
         "reach",
         "squat",
+        "crouch_",
         "torso_turn",
         "step_in_place",
         "walk_",
