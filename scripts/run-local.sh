@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 eval "$(scripts/setup-libtorch.sh)"
-cargo build --release --locked -p hover-coordinator -p hover-train -p hover-actor --bins
+cargo build --release --locked -p hover-cli -p hover-train -p hover-actor --bins
 # runs/quickstart unless the arguments name another run directory (clap refuses a repeated flag).
 run_dir=(--run-dir runs/quickstart)
 for argument in "$@"; do

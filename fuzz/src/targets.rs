@@ -117,6 +117,11 @@ pub fn all() -> Vec<Target> {
             exercise: checkpoint_frames,
         },
         Target {
+            name: "checkpoint_stream",
+            seeds: checkpoint_frames_seeds,
+            exercise: checkpoint_stream,
+        },
+        Target {
             name: "policy_frames",
             seeds: policy_frames_seeds,
             exercise: policy_frames,
@@ -528,6 +533,43 @@ fn checkpoint_frames(bytes: &[u8]) -> bool {
         return false;
     };
     checkpoint_dir_name(&done.header).is_ok() && unpack_checkpoint_files(&done.header, &done.payload).is_ok()
+}
+
+/// Frames streamed into a directory as `hover checkpoints pull` and `hover-deploy pull` receive them
+/// (`receive_checkpoint_files`, file by file as the frames arrive). Whatever the frames say, nothing is
+/// written beside the directory: a name that climbs out of it would be a crash.
+fn checkpoint_stream(mut bytes: &[u8]) -> bool {
+    let mut messages = Vec::new();
+    while !bytes.is_empty() {
+        let Ok(message) = CheckpointChunk::decode_length_delimited(&mut bytes) else {
+            break;
+        };
+        messages.push(Ok::<_, tonic::Status>(message));
+    }
+    let scratch = tempfile::tempdir().expect("a scratch directory");
+    let dir = scratch.path().join("pulled");
+    std::fs::create_dir(&dir).expect("the pull's directory");
+    let received = current_thread_runtime().block_on(hover_proto::receive_files::receive_checkpoint_files(
+        tokio_stream::iter(messages),
+        1 << 20,
+        &dir,
+    ));
+    let beside: Vec<_> = std::fs::read_dir(scratch.path())
+        .expect("the scratch directory lists")
+        .filter_map(|entry| entry.ok().map(|e| e.file_name()))
+        .filter(|name| name != "pulled")
+        .collect();
+    assert!(beside.is_empty(), "the stream wrote outside its directory: {beside:?}");
+    received.is_ok()
+}
+
+fn current_thread_runtime() -> &'static tokio::runtime::Runtime {
+    static RUNTIME: std::sync::OnceLock<tokio::runtime::Runtime> = std::sync::OnceLock::new();
+    RUNTIME.get_or_init(|| {
+        tokio::runtime::Builder::new_current_thread()
+            .build()
+            .expect("a current-thread runtime")
+    })
 }
 
 fn policy_frames_seeds() -> Vec<Vec<u8>> {

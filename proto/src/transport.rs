@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use tonic::service::interceptor::InterceptedService;
+use tonic::transport::server::TcpIncoming;
 use tonic::transport::{Channel, Endpoint, Server};
 
 use crate::auth::{AttachBearer, RequireBearer};
@@ -51,6 +52,13 @@ pub fn server_builder(tls: Option<&ServerTls>) -> Result<Server, TransportError>
         None => Ok(Server::builder()),
         Some(tls) => tls.builder().map_err(TransportError::Tls),
     }
+}
+
+/// The connections `listener` accepts, with Nagle's algorithm off as the clients have it: with it on, a
+/// small reply (an ack, a policy announcement) written behind a large one waits for the peer's delayed
+/// ACK, up to 40 ms on Linux, once per exchange.
+pub fn incoming(listener: tokio::net::TcpListener) -> TcpIncoming {
+    TcpIncoming::from(listener).with_nodelay(Some(true))
 }
 
 /// The coordinator service behind size limits and bearer authentication.
@@ -152,4 +160,24 @@ pub fn learner_client(channel: Channel, auth: AttachBearer, limits: MessageLimit
     LearnerClient::with_interceptor(channel, auth)
         .max_decoding_message_size(limits.max_decoding())
         .max_encoding_message_size(limits.max_encoding())
+}
+
+#[cfg(test)]
+mod tests {
+    use tokio_stream::StreamExt;
+
+    use super::incoming;
+
+    #[tokio::test]
+    async fn regression_accepted_connections_have_nagle_off() {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let address = listener.local_addr().unwrap();
+        let mut accepted = incoming(listener);
+        let _client = tokio::net::TcpStream::connect(address).await.unwrap();
+        let server_side = accepted.next().await.expect("a connection").expect("accepted");
+        assert!(
+            server_side.nodelay().unwrap(),
+            "the server's side of a connection delays small writes"
+        );
+    }
 }

@@ -3,7 +3,7 @@
 //! exits non-zero when the run did not complete or anything was lost.
 //!
 //! ```sh
-//! cargo build --release -p hover-coordinator -p hover-train -p hover-actor --bins
+//! cargo build --release -p hover-cli -p hover-train -p hover-actor --bins
 //! cargo run --release -p hover-tests --example chaos_soak -- --minutes 10 --seed 1 --interval-s 4
 //! ```
 

@@ -4,7 +4,7 @@
 //! its peak and at the end, so that backpressure and a memory bound can be read off one run.
 //!
 //! ```sh
-//! cargo build --release -p hover-coordinator -p hover-train --bins
+//! cargo build --release -p hover-cli -p hover-train --bins
 //! cargo run --release -p hover-tests --example learner_load -- --clients 32 --seconds 60
 //! ```
 

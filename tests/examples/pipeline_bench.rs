@@ -7,7 +7,7 @@
 //! each figure's ratio to `hover-train`'s measured in the same run.
 //!
 //! ```sh
-//! cargo build --release -p hover-coordinator -p hover-train -p hover-actor --bins &&
+//! cargo build --release -p hover-cli -p hover-train -p hover-actor --bins &&
 //!   cargo run --release -p hover-tests --example pipeline_bench -- --minutes 5
 //! ```
 

@@ -112,7 +112,7 @@ pub fn binary(name: &str) -> PathBuf {
     let path = profile_dir.join(name);
     assert!(
         path.exists(),
-        "{} is not built; build the role binaries first: cargo build -p hover-coordinator -p hover-train -p hover-actor -p hover-deploy --bins",
+        "{} is not built; build the role binaries first: cargo build -p hover-cli -p hover-train -p hover-actor -p hover-deploy --bins",
         path.display()
     );
     path

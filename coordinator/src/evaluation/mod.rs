@@ -2,6 +2,7 @@
 //! [`hover_actor::eval`], and writing the results (`eval.json`) and a Markdown summary (`eval.md`).
 
 mod files;
+pub mod format;
 mod run_config;
 mod summary;
 

@@ -5,8 +5,8 @@ use std::fmt::Write;
 use hover_actor::eval::METRIC_COLUMNS;
 use hover_core::metrics::TrackingMetrics;
 
+use super::format::{cell, header_row};
 use super::EvalFile;
-use crate::report::format::{cell, header_row};
 
 /// Every mode's metrics (all episodes, all keypoints; then tracked keypoints) and the switches.
 pub fn eval_markdown(file: &EvalFile) -> String {

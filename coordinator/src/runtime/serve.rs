@@ -14,7 +14,6 @@ use hover_proto::auth::RequireBearer;
 use hover_proto::limits::MessageLimits;
 use hover_proto::listen::ListenOn;
 use hover_proto::transport::{self, ServerTls};
-use tokio_stream::wrappers::TcpListenerStream;
 
 use super::service::{CoordinatorService, Run};
 use super::{PersistedRun, RunPlan, RuntimeError};
@@ -217,7 +216,7 @@ pub async fn serve(options: ServeOptions) -> Result<(), RuntimeError> {
     let service = transport::coordinator_service(CoordinatorService { run: run.clone() }, auth, options.limits);
     let server = transport::server_builder(options.tls.as_ref())?
         .add_service(service)
-        .serve_with_incoming(TcpListenerStream::new(listener));
+        .serve_with_incoming(transport::incoming(listener));
     let scheme = if options.tls.is_some() { "https" } else { "http" };
     tracing::info!(address = %bound, scheme, "listening");
     let ticker = tokio::spawn(pipeline(run));

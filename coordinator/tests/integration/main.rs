@@ -2,7 +2,4 @@
 //! one set of monomorphised dependencies).
 
 mod checkpoints;
-mod data_cli;
-mod eval_report_cli;
 mod evaluation_rpcs_check_what_arrives;
-mod set_overrides_cli;

@@ -24,7 +24,6 @@ use hover_proto::listen::ListenOn;
 use hover_proto::transport::{self, ClientTls, ServerTls};
 use hover_proto::{RunConfigRequest, RunState};
 use tokio::sync::{mpsc, watch};
-use tokio_stream::wrappers::TcpListenerStream;
 
 pub use assemble::{distillation_batch, rollout_batch};
 pub use phases::{LEARNER_MANIFEST_FILE, LEARNER_TENSORS_FILE};
@@ -149,7 +148,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
     );
     let server = transport::server_builder(options.server_tls.as_ref())?
         .add_service(service)
-        .serve_with_incoming(TcpListenerStream::new(listener));
+        .serve_with_incoming(transport::incoming(listener));
     let server = tokio::spawn(server);
     tracing::info!(address = %bound, advertised = %advertise, "serving actors");
 

@@ -1,4 +1,4 @@
-//! Number formatting shared by the tables: the paper's style, value ± spread.
+//! Number formatting shared by `eval.md` and the report's tables: the paper's style, value ± spread.
 
 use hover_actor::eval::MetricColumn;
 use hover_core::metrics::TrackingMetrics;

@@ -3,8 +3,9 @@
 use hover_actor::eval::{table_modes, EvalResults, MetricSet, ModeEvaluation, PolicyInput, Spread};
 use hover_core::metrics::TrackingMetrics;
 
+use super::radar::{RADAR_COLUMNS, RADAR_PANEL, RADAR_ROWS};
 use super::*;
-use crate::evaluation::{EvalFile, Role};
+use hover_coordinator::evaluation::{EvalFile, Role};
 
 fn metrics(error_scale: f64) -> TrackingMetrics {
     TrackingMetrics {

@@ -5,6 +5,7 @@ mod eval_cli;
 mod local;
 mod progress;
 mod remote;
+mod report;
 mod self_signed;
 
 use std::path::Path;

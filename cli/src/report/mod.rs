@@ -4,12 +4,11 @@
 
 mod canvas;
 mod comparison;
-pub mod format;
 mod radar;
 mod tables;
 
 pub use comparison::{Comparison, View};
-pub use radar::{radar_multimode_png, radar_specialists_png, RADAR_COLUMNS, RADAR_PANEL, RADAR_ROWS};
+pub use radar::{radar_multimode_png, radar_specialists_png};
 pub use tables::{report_csv, report_markdown};
 
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@ use hover_actor::eval::{table_modes, ModeEvaluation};
 use hover_core::metrics::TrackingMetrics;
 
 use super::ReportError;
-use crate::evaluation::{EvalFile, Role};
+use hover_coordinator::evaluation::{EvalFile, Role};
 
 /// Which episodes the tables average over (the keypoint set is the table's: all keypoints in Table
 /// III, the mode's tracked keypoints in Table IV).

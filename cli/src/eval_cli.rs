@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use crate::report::{write_report, Comparison, View};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, PolicyInput};
@@ -10,7 +11,6 @@ use hover_coordinator::evaluation::{
     find_run_config, motion_source_from_arg, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role,
     RunEnvironment, EVAL_JSON, EVAL_MARKDOWN,
 };
-use hover_coordinator::report::{write_report, Comparison, View};
 use hover_core::command::NamedMode;
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;

@@ -8,8 +8,8 @@ use hover_actor::eval::{MetricColumn, METRIC_COLUMNS};
 use hover_core::metrics::TrackingMetrics;
 
 use super::comparison::{display_mode, Comparison, Row, View};
-use super::format::{cell, header_row, is_empty};
-use crate::evaluation::Role;
+use hover_coordinator::evaluation::format::{cell, header_row, is_empty};
+use hover_coordinator::evaluation::Role;
 
 /// Modes of Table IV, reported on their tracked keypoints.
 const TABLE_IV_MODES: [&str; 4] = ["left_hand", "right_hand", "two_hands", "head"];
