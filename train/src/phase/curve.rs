@@ -25,9 +25,10 @@ const ENV_GAUGES: [&str; 3] = [
     "Curriculum/randomization_strength",
 ];
 
-/// The curve's columns for learner `L`: [`LEADING`], the learner's, [`THROUGHPUT`], then per reward term
-/// `Episode_Reward/<term>` (the term's weighted value per step of the batch's finished episodes) and the
-/// environment's gauges.
+/// The curve's columns for learner `L`: the iteration and the means over the batch's finished episodes
+/// (reward, length, survival, tracking reward), the learner's, throughput and the rollouts' age, then per
+/// reward term `Episode_Reward/<term>` (the term's weighted value per step of the batch's finished
+/// episodes) and the environment's gauges.
 pub fn curve_columns<L: PhaseLearner>() -> Vec<String> {
     LEADING
         .iter()
