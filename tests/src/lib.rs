@@ -376,6 +376,18 @@ impl LocalRun {
     pub fn logs_text(&self) -> String {
         logs_text(&self.logs())
     }
+
+    /// Waits up to `timeout` for the run to end and fails the test unless it completed; returns the
+    /// logs, for the test's own messages.
+    pub fn wait_until_completed(&self, timeout: Duration) -> String {
+        let done = wait_for_with(&self.address(), &self.client_tls(), timeout, |s| {
+            matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
+        });
+        let logs = self.logs_text();
+        let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
+        assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+        logs
+    }
 }
 
 /// Every log file in `dir`, each under its path, for a failing assertion's message.

@@ -6,8 +6,7 @@
 use std::process::Command;
 use std::time::Duration;
 
-use hover_proto::RunStatus;
-use hover_tests::{binary, list_checkpoints, run_status, wait_for, LocalRun, TINY_CONFIG, TOKEN};
+use hover_tests::{binary, list_checkpoints, LocalRun, TINY_CONFIG, TOKEN};
 
 #[test]
 fn student_of_a_local_run_is_pulled_exported_and_run() {
@@ -15,15 +14,7 @@ fn student_of_a_local_run_is_pulled_exported_and_run() {
     let mut coordinator = run.coordinator();
     let _learner = run.learner();
     let _actor = run.actor(0);
-    let done = wait_for(&run.address(), Duration::from_secs(150), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    assert_eq!(
-        done.as_ref().map(run_status),
-        Some(RunStatus::Completed),
-        "the run did not complete{logs}"
-    );
+    run.wait_until_completed(Duration::from_secs(150));
     let student = list_checkpoints(&run.address())
         .into_iter()
         .find(|m| m.phase == "distill" && m.phase_end)

@@ -6,8 +6,7 @@ use std::time::Duration;
 use hover_coordinator::checkpoints::{CheckpointStore, Retention};
 use hover_coordinator::evaluation::read_eval_file;
 use hover_core::policy::MlpPolicy;
-use hover_proto::RunStatus;
-use hover_tests::{run_status, wait_for, LocalRun, TINY_CONFIG};
+use hover_tests::{LocalRun, TINY_CONFIG};
 
 #[test]
 fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
@@ -15,12 +14,7 @@ fn tiny_run_goes_through_every_phase_and_leaves_verified_checkpoints() {
     let mut coordinator = run.coordinator();
     let mut learner = run.learner();
     let mut actor = run.actor(0);
-    let done = wait_for(&run.address(), Duration::from_secs(150), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
-    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    let logs = run.wait_until_completed(Duration::from_secs(150));
 
     for process in [&mut learner, &mut actor] {
         let status = process.wait_exit(Duration::from_secs(15));

@@ -7,8 +7,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use hover_actor::eval::table_modes;
-use hover_proto::RunStatus;
-use hover_tests::{binary, run_status, wait_for, LocalRun, TINY_CONFIG};
+use hover_tests::{binary, LocalRun, TINY_CONFIG};
 
 #[test]
 fn two_actors_share_the_evaluation_units_and_the_merge_holds_every_mode() {
@@ -19,12 +18,7 @@ fn two_actors_share_the_evaluation_units_and_the_merge_holds_every_mode() {
     let _coordinator = run.coordinator();
     let _learner = run.learner();
     let _actors = [run.actor(0), run.actor(1)];
-    let done = wait_for(&run.address(), Duration::from_secs(240), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
-    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    let logs = run.wait_until_completed(Duration::from_secs(240));
 
     let path = run.run_dir().join("evaluation.json");
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();

@@ -9,8 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-use hover_proto::RunStatus;
-use hover_tests::{binary, run_status, wait_for, LocalRun, TINY_CONFIG};
+use hover_tests::{binary, LocalRun, TINY_CONFIG};
 
 fn header(csv: &Path) -> String {
     let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
@@ -91,12 +90,7 @@ fn hover_train_and_the_distributed_run_train_the_same_loop() {
     let _coordinator = run.coordinator();
     let _learner = run.learner();
     let _actor = run.actor(0);
-    let done = wait_for(&run.address(), Duration::from_secs(150), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
-    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    run.wait_until_completed(Duration::from_secs(150));
     let distributed = run.dir.path().join("learner");
 
     for curve in ["oracle_progress.csv", "distill_progress.csv"] {

@@ -6,8 +6,7 @@
 
 use std::time::Duration;
 
-use hover_proto::RunStatus;
-use hover_tests::{curve_column, longer_config, run_status, wait_for, LocalRun};
+use hover_tests::{curve_column, longer_config, LocalRun};
 
 #[test]
 fn regression_synchronous_ppo_uses_every_rollout_at_policy_lag_zero() {
@@ -15,12 +14,7 @@ fn regression_synchronous_ppo_uses_every_rollout_at_policy_lag_zero() {
     let _coordinator = run.coordinator();
     let _learner = run.learner();
     let _actor = run.actor(0);
-    let done = wait_for(&run.address(), Duration::from_secs(150), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
-    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    run.wait_until_completed(Duration::from_secs(150));
 
     let oracle = run.dir.path().join("learner/oracle_progress.csv");
     let lags = curve_column(&oracle, "Perf/policy_lag");

@@ -4,9 +4,8 @@
 
 use std::time::Duration;
 
-use hover_proto::RunStatus;
 use hover_tests::logs::find as find_event;
-use hover_tests::{run_status, wait_for_with, LocalRun, TINY_CONFIG};
+use hover_tests::{LocalRun, TINY_CONFIG};
 
 #[test]
 fn tiny_run_completes_with_tls_on_every_connection() {
@@ -14,12 +13,7 @@ fn tiny_run_completes_with_tls_on_every_connection() {
     let mut coordinator = run.coordinator();
     let mut learner = run.learner();
     let mut actor = run.actor(0);
-    let done = wait_for_with(&run.address(), &run.client_tls(), Duration::from_secs(150), |s| {
-        matches!(run_status(s), RunStatus::Completed | RunStatus::Failed)
-    });
-    let logs = run.logs_text();
-    let done = done.unwrap_or_else(|| panic!("the run did not finish in time{logs}"));
-    assert_eq!(run_status(&done), RunStatus::Completed, "{logs}");
+    let logs = run.wait_until_completed(Duration::from_secs(150));
     for process in [&mut learner, &mut actor] {
         let status = process.wait_exit(Duration::from_secs(15));
         assert!(
