@@ -8,6 +8,7 @@ use hover_actor::eval::EvalPhaseConfig;
 use hover_core::learning::{DaggerConfig, PpoConfig};
 pub use hover_core::motion::MotionSource;
 use hover_core::overrides::{apply_overrides, OverrideError};
+use hover_core::robot::RobotModel;
 pub use hover_core::schedule::Schedule;
 use serde::{Deserialize, Serialize};
 
@@ -130,6 +131,12 @@ impl RunConfig {
             file: "run config".into(),
             message: format!("env.sim: {e}"),
         })?;
+        self.env
+            .validate(&RobotModel::h1())
+            .map_err(|e| RunConfigError::Config {
+                file: "run config".into(),
+                message: format!("env: {e}"),
+            })?;
         self.ppo.validate().map_err(|e| RunConfigError::Config {
             file: "run config".into(),
             message: format!("ppo: {e}"),
@@ -202,6 +209,32 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("pgs_iterations"), "{e}");
+    }
+
+    #[test]
+    fn regression_a_bad_environment_setting_is_refused_by_the_run_config_itself() {
+        // The environment checked these when an actor built it: the coordinator saved the run, and a
+        // misspelt noise slice failed the actor's first episode.
+        let e = RunConfig::load(
+            None,
+            &["env.randomization.observation_noise.scales={commandx=0.02}".into()],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("observation_noise.scales.commandx"), "{e}");
+        let e = RunConfig::load(None, &["env.termination.max_keypoint_distance=-1.0".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("max_keypoint_distance"), "{e}");
+        let e = RunConfig::load(None, &["env.action_scale=0.0".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("action_scale"), "{e}");
+        RunConfig::load(
+            None,
+            &["env.randomization.observation_noise.scales={command=0.02}".into()],
+        )
+        .expect("a slice of the student's observation");
     }
 
     #[test]

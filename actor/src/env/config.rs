@@ -1,13 +1,17 @@
 //! The environment's configuration: the simulation, rewards, terminations, masks, randomisation.
 
-use hover_core::command::MaskConfig;
-use hover_core::randomization::{RandomizationConfig, RandomizationCurriculumConfig};
-use hover_core::reward::RewardConfig;
-use hover_core::termination::TerminationConfig;
+use hover_core::command::{CommandLayout, MaskConfig, MaskSampler};
+use hover_core::obs::{ObsNoise, StudentLayout, TeacherLayout};
+use hover_core::randomization::{
+    EpisodeRandomizer, RandomizationConfig, RandomizationCurriculum, RandomizationCurriculumConfig,
+};
+use hover_core::reward::{PenaltyCurriculum, RewardConfig, RewardFunction};
+use hover_core::robot::RobotModel;
+use hover_core::termination::{TerminationCheck, TerminationConfig};
 use serde::{Deserialize, Serialize};
 
+use super::EnvError;
 use crate::sim::SimConfig;
-use hover_core::robot::RobotModel;
 
 /// Which observations the environment writes each step; a phase asks only for those it needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -114,6 +118,40 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
+    /// Checks everything an environment built from this config for `model` would refuse, without
+    /// building one, so that a run config is refused where it is given (`hover-train`, the coordinator
+    /// at `serve`) and not when an actor first builds its environments. The error names the field.
+    pub fn validate(&self, model: &RobotModel) -> Result<(), EnvError> {
+        if self.num_envs == 0 {
+            return Err(EnvError::Config {
+                field: "num_envs",
+                message: "must be at least 1".into(),
+            });
+        }
+        for (field, value) in [("action_scale", self.action_scale), ("action_clip", self.action_clip)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(EnvError::Config {
+                    field,
+                    message: format!("{value} must be finite and positive"),
+                });
+            }
+        }
+        self.sim.validate()?;
+        RandomizationCurriculum::new(&self.randomization_curriculum)?;
+        TeacherLayout::new(model)?;
+        RewardFunction::new(&self.rewards, model)?;
+        PenaltyCurriculum::new(&self.rewards.penalty_curriculum)?;
+        TerminationCheck::new(&self.termination, model)?;
+        MaskSampler::new(&self.masks, &CommandLayout::new(model))?;
+        EpisodeRandomizer::new(&self.randomization, model)?;
+        // Episodes build their noise from these names; a misspelt slice would fail the first episode.
+        ObsNoise::new(
+            &StudentLayout::new(model).student,
+            &self.randomization.observation_noise.scales,
+        )?;
+        Ok(())
+    }
+
     /// This config for a policy on the student observation (the distilled student, an RL baseline):
     /// targets around the default pose, since such a policy is not given the whole reference.
     pub fn for_student_policy(mut self) -> EnvConfig {

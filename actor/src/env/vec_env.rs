@@ -57,23 +57,7 @@ pub struct VecEnv {
 
 impl VecEnv {
     pub fn new(model: &RobotModel, config: &EnvConfig, library: Arc<MotionLibrary>) -> Result<VecEnv, EnvError> {
-        if config.num_envs == 0 {
-            return Err(EnvError::Config {
-                field: "num_envs",
-                message: "must be at least 1".into(),
-            });
-        }
-        for (field, value) in [
-            ("action_scale", config.action_scale),
-            ("action_clip", config.action_clip),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(EnvError::Config {
-                    field,
-                    message: format!("{value} must be finite and positive"),
-                });
-            }
-        }
+        config.validate(model)?;
         if library.is_empty() {
             return Err(EnvError::NoMotions);
         }

@@ -29,7 +29,7 @@ impl ObsNoise {
     pub fn new(layout: &ObsLayout, scales: &BTreeMap<String, f64>) -> Result<ObsNoise, ValidationError> {
         let mut ranges = Vec::new();
         for (name, &scale) in scales {
-            let field = format!("observation_noise.scales.{name}");
+            let field = format!("randomization.observation_noise.scales.{name}");
             check_non_negative(&field, scale)?;
             let range = layout.range(name).ok_or_else(|| {
                 ValidationError::invalid(&field, format!("layout '{}' has no slice '{name}'", layout.name))
