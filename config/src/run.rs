@@ -132,7 +132,7 @@ impl RunConfig {
             message: format!("env.sim: {e}"),
         })?;
         self.env
-            .validate(&RobotModel::h1())
+            .validate(RobotModel::h1_cached())
             .map_err(|e| RunConfigError::Config {
                 file: "run config".into(),
                 message: format!("env: {e}"),

@@ -143,12 +143,6 @@ const H1_URDF: &str = include_str!("../../assets/robots/h1/h1.urdf");
 const H1_CONFIG: &str = include_str!("../../assets/robots/h1/h1.toml");
 const H1_ENV_SPEC: &[u8] = include_bytes!("../../assets/policies/quickstart/student/env_spec.pb");
 
-/// The H1, built once: most targets need it beside the bytes under test.
-fn h1() -> &'static RobotModel {
-    static MODEL: std::sync::OnceLock<RobotModel> = std::sync::OnceLock::new();
-    MODEL.get_or_init(RobotModel::h1)
-}
-
 fn text(bytes: &[u8]) -> Option<&str> {
     std::str::from_utf8(bytes).ok()
 }
@@ -285,7 +279,8 @@ fn h1_csv_seeds() -> Vec<Vec<u8>> {
 }
 
 fn h1_csv(bytes: &[u8]) -> bool {
-    text(bytes).is_some_and(|text| csv::parse_csv(text, "fuzz.csv", "fuzz", h1(), csv::CSV_FPS).is_ok())
+    text(bytes)
+        .is_some_and(|text| csv::parse_csv(text, "fuzz.csv", "fuzz", RobotModel::h1_cached(), csv::CSV_FPS).is_ok())
 }
 
 fn npy_seeds() -> Vec<Vec<u8>> {
@@ -301,7 +296,7 @@ fn npy(bytes: &[u8]) -> bool {
 }
 
 fn npz_library_seeds() -> Vec<Vec<u8>> {
-    let model = h1();
+    let model = RobotModel::h1_cached();
     let clip = csv::parse_csv(&h1_csv_text(12), "seed.csv", "seed", model, csv::CSV_FPS).expect("seed clip");
     let mut library = MotionLibrary::new();
     library.push(clip).expect("one clip");
@@ -313,7 +308,7 @@ fn npz_library_seeds() -> Vec<Vec<u8>> {
 }
 
 fn npz_library(bytes: &[u8]) -> bool {
-    read_library_bytes(bytes, h1(), "fuzz.npz").is_ok()
+    read_library_bytes(bytes, RobotModel::h1_cached(), "fuzz.npz").is_ok()
 }
 
 /// A small Gaussian policy (4 inputs, 3 hidden, 2 outputs) in the wire format.
@@ -598,7 +593,7 @@ fn recording(compress: bool) -> Vec<u8> {
     use hover_core::state::RobotState;
     use hover_deploy::mcap_recorder::{McapRecorder, RecorderOptions};
 
-    let model = h1();
+    let model = RobotModel::h1_cached();
     let options = RecorderOptions {
         scene_interval: 0.05,
         compress,

@@ -92,6 +92,13 @@ impl RobotModel {
         .expect("the embedded H1 description is valid (checked by tests)")
     }
 
+    /// The embedded H1, parsed once per process, for callers that only read it many times over (the run
+    /// config's checks at every parse, the fuzz targets).
+    pub fn h1_cached() -> &'static RobotModel {
+        static H1: std::sync::OnceLock<RobotModel> = std::sync::OnceLock::new();
+        H1.get_or_init(RobotModel::h1)
+    }
+
     /// Loads a robot from its TOML file; the URDF path inside it is relative to that file.
     pub fn from_config_file(path: &Path) -> Result<RobotModel, RobotError> {
         let read = |p: &Path| {
