@@ -1,6 +1,6 @@
 //! The learner's configurations, `[ppo]` and `[dagger]` of a run config (TOML/JSON through serde;
-//! defaults are the official HOVER settings). Here rather than in the learner so that every process
-//! checks a run config the same way without linking libtorch.
+//! PPO's defaults are the official HOVER settings, DAgger's say where they depart). Here rather than in
+//! the learner so that every process checks a run config the same way without linking libtorch.
 
 use serde::{Deserialize, Serialize};
 
@@ -204,7 +204,21 @@ impl PpoConfig {
     }
 }
 
-/// DAgger distillation of the student.
+/// DAgger's regression loss on one sample's action error â − a.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistillationLoss {
+    /// ‖â − a‖²: fits the mean of the oracle's actions over what the student cannot tell apart; a sample
+    /// far from its label pulls in proportion to its distance.
+    #[default]
+    SquaredNorm,
+    /// ‖â − a‖ (the official code's): every sample pulls with the same strength, however far the student
+    /// is from its label.
+    Norm,
+}
+
+/// DAgger distillation of the student. The defaults are this project's; the official code's are 1 epoch
+/// of 1 minibatch, gradient norm 0.2 and the [`DistillationLoss::Norm`] loss (configs/hover_official.toml).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DaggerConfig {
@@ -228,6 +242,8 @@ pub struct DaggerConfig {
     pub replay_batches: usize,
     /// Global gradient norm bound; none by default.
     pub max_grad_norm: Option<f64>,
+    /// The regression loss.
+    pub loss: DistillationLoss,
     /// Student observation normaliser.
     pub obs_normalization: NormalizerConfig,
     /// Adam moments.
@@ -245,6 +261,7 @@ impl Default for DaggerConfig {
             num_mini_batches: 4,
             replay_batches: 1,
             max_grad_norm: None,
+            loss: DistillationLoss::SquaredNorm,
             obs_normalization: NormalizerConfig::default(),
             adam: AdamConfig::default(),
         }

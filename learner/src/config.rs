@@ -2,5 +2,6 @@
 //! validate a run config exactly as the learner does.
 
 pub use hover_core::learning::{
-    AdamConfig, DaggerConfig, DeviceChoice, FieldError, LearningRateSchedule, NormalizerConfig, PpoConfig,
+    AdamConfig, DaggerConfig, DeviceChoice, DistillationLoss, FieldError, LearningRateSchedule, NormalizerConfig,
+    PpoConfig,
 };

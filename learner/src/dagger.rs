@@ -34,7 +34,7 @@ pub struct DaggerDims {
 /// Statistics of one [`DaggerLearner::update`], averaged over its minibatch steps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaggerStats {
-    /// Mean distillation loss ‖â − a‖² (see [`distillation_loss`]).
+    /// Mean distillation loss, ‖â − a‖² or ‖â − a‖ as configured (see [`distillation_loss`]).
     pub mean_loss: f64,
     /// Mean global gradient norm (before clipping, when clipping is configured).
     pub mean_grad_norm: f64,
@@ -154,7 +154,8 @@ impl DaggerLearner {
             for chunk in permutation.chunks_exact(minibatch_size).take(steps_per_epoch) {
                 let indices = Tensor::from_slice(chunk).f_to_device(self.device)?;
                 let predicted = self.forward(&window_observations.f_index_select(0, &indices)?)?;
-                let loss = distillation_loss(&predicted, &window_labels.f_index_select(0, &indices)?)?;
+                let labels = window_labels.f_index_select(0, &indices)?;
+                let loss = distillation_loss(&predicted, &labels, self.config.loss)?;
                 let loss_value = scalar(&loss)?;
                 if !loss_value.is_finite() {
                     return Err(LearnerError::NonFiniteUpdate { what: "loss" });

@@ -23,7 +23,7 @@ pub mod value_scale;
 
 pub use batch::{DistillationBatch, PpoDims, RolloutBatch};
 pub use checkpoint::{Checkpoint, CheckpointManifest};
-pub use config::{DaggerConfig, LearningRateSchedule, NormalizerConfig, PpoConfig};
+pub use config::{DaggerConfig, DistillationLoss, LearningRateSchedule, NormalizerConfig, PpoConfig};
 pub use dagger::{DaggerDims, DaggerLearner, DaggerStats};
 pub use device::{DeviceChoice, ResolveDevice};
 pub use error::{CheckpointError, LearnerError};

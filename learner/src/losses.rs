@@ -2,6 +2,7 @@
 
 use tch::{Kind, Tensor};
 
+use crate::config::DistillationLoss;
 use crate::error::LearnerError;
 
 const HALF_LOG_TWO_PI: f64 = 0.918_938_533_204_672_7;
@@ -31,14 +32,21 @@ pub fn value_loss(
     Ok(unclipped.f_maximum(&clipped_loss)?.f_mean(Kind::Float)?)
 }
 
-/// DAgger's loss ‖â − a‖²: the squared Euclidean norm of the action error, summed over action elements
-/// and averaged over samples (`[batch, actions]` inputs). It is `actions` times the elementwise MSE.
-pub fn distillation_loss(predicted: &Tensor, target: &Tensor) -> Result<Tensor, LearnerError> {
-    Ok(predicted
-        .f_sub(target)?
-        .f_square()?
-        .f_sum_dim_intlist([1i64].as_slice(), false, Kind::Float)?
-        .f_mean(Kind::Float)?)
+/// DAgger's loss, averaged over samples (`[batch, actions]` inputs): ‖â − a‖², the squared Euclidean
+/// norm of the action error summed over action elements (`actions` times the elementwise MSE), or
+/// ‖â − a‖ itself.
+pub fn distillation_loss(predicted: &Tensor, target: &Tensor, kind: DistillationLoss) -> Result<Tensor, LearnerError> {
+    let squared_norms =
+        predicted
+            .f_sub(target)?
+            .f_square()?
+            .f_sum_dim_intlist([1i64].as_slice(), false, Kind::Float)?;
+    let per_sample = match kind {
+        DistillationLoss::SquaredNorm => squared_norms,
+        // The floor keeps the gradient finite (zero) where the student already matches its label.
+        DistillationLoss::Norm => squared_norms.f_clamp_min(1e-12)?.f_sqrt()?,
+    };
+    Ok(per_sample.f_mean(Kind::Float)?)
 }
 
 /// log N(a; μ, exp(log σ)) summed over action elements, `[batch]`.

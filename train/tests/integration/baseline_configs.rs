@@ -40,6 +40,16 @@ fn every_specialist_config_fixes_its_mode_on_the_student_observation() {
 }
 
 #[test]
+fn every_baseline_trains_on_the_quickstart_motions() {
+    let quickstart = RunConfig::load(Some(&baseline("../quickstart.toml")), &[]).unwrap();
+    for entry in std::fs::read_dir(baseline("")).unwrap() {
+        let file = entry.unwrap().path();
+        let config = RunConfig::load(Some(&file), &[]).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        assert_eq!(config.motions, quickstart.motions, "{}", file.display());
+    }
+}
+
+#[test]
 fn multimode_rl_uses_the_distillation_masks() {
     let config = RunConfig::load(Some(&baseline("multimode_rl.toml")), &[]).unwrap();
     let quickstart = RunConfig::load(Some(&baseline("../quickstart.toml")), &[]).unwrap();

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use hover_learner::{Checkpoint, PpoDims, PpoLearner};
+use hover_learner::{Checkpoint, DistillationLoss, PpoDims, PpoLearner};
 use hover_train::{distill_student, train_oracle, RunConfig};
 
 fn config_path(name: &str) -> std::path::PathBuf {
@@ -14,6 +14,16 @@ fn quickstart_config_loads() {
     let config = RunConfig::load(Some(&config_path("quickstart.toml")), &[]).unwrap();
     assert_eq!(config.name, "quickstart");
     assert!(config.env.rewards.scale_by_dt);
+}
+
+#[test]
+fn the_official_config_loads_with_the_official_student_trainer() {
+    let config = RunConfig::load(Some(&config_path("hover_official.toml")), &[]).unwrap();
+    let dagger = &config.dagger;
+    assert_eq!(dagger.loss, DistillationLoss::Norm);
+    assert_eq!((dagger.num_learning_epochs, dagger.num_mini_batches), (1, 1));
+    assert_eq!((dagger.max_grad_norm, dagger.replay_batches), (Some(0.2), 1));
+    assert_eq!(dagger.learning_rate, 5e-4);
 }
 
 #[test]

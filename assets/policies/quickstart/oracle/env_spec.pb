@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@0307d45103990a9cc3b363f3d368394c50985e1683f4b5fe55cdf08ab8888df7
+root_height^0:@8e577a10baea30560eeb02fc74c9e115d4a2b73dc18d29d77b72857aef197a83

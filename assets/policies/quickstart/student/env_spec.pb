@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@6fb9ecc0226dbb4c430a635a6003adccad33b57b14b31c6d82e6489dd053acfe
+root_height^0:@8173ee3002c68281413f1c606731a59e7524a144eb1cbe18bd3f98a2a0303259
