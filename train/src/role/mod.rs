@@ -139,6 +139,7 @@ pub async fn run_learner(options: LearnerOptions) -> Result<(), RoleError> {
         }),
         policy: watch::channel(None).0,
         counters: Default::default(),
+        recent: Default::default(),
         chunks: chunk_tx,
     });
     let service = transport::learner_service(

@@ -1,13 +1,14 @@
 //! The learner's gRPC service: trajectory intake (validation, epoch and policy-lag checks, credit) and
 //! policy publishing.
 
+use std::collections::{HashSet, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use bytes::Bytes;
 use hover_proto::learner_server::Learner;
 use hover_proto::limits::MessageLimits;
-use hover_proto::trajectory::{validate_trajectory_chunk, TrajectoryRequirements};
+use hover_proto::trajectory::{chunk_digest, validate_trajectory_chunk, TrajectoryRequirements};
 use hover_proto::transfer::{sha256_hex, split};
 use hover_proto::{
     EnvSpec, GetPolicyRequest, PolicyAnnouncement, PolicyChunk, PolicyHeader, TrajectoryAck, TrajectoryChunk,
@@ -50,6 +51,37 @@ pub struct IntakeCounters {
     pub stale: AtomicU64,
     pub malformed: AtomicU64,
     pub wrong_epoch: AtomicU64,
+    /// Chunks refused because the same rollout was accepted before.
+    pub duplicate: AtomicU64,
+}
+
+/// The digests of the newest accepted chunks: an actor that registers again (after losing the
+/// coordinator) rebuilds its environments from the same seeds and can send, for the version it was
+/// acting with, the very rollout it sent before; the learner must not train on it twice.
+#[derive(Debug, Default)]
+pub struct RecentChunks {
+    order: VecDeque<String>,
+    seen: HashSet<String>,
+}
+
+impl RecentChunks {
+    /// How many digests are remembered: far more chunks than an update takes.
+    pub const CAPACITY: usize = 4096;
+
+    /// Records `digest`; false when it is already there.
+    pub fn insert(&mut self, digest: String) -> bool {
+        if self.seen.contains(&digest) {
+            return false;
+        }
+        if self.order.len() == Self::CAPACITY {
+            if let Some(oldest) = self.order.pop_front() {
+                self.seen.remove(&oldest);
+            }
+        }
+        self.seen.insert(digest.clone());
+        self.order.push_back(digest);
+        true
+    }
 }
 
 /// State shared by the service and the training loop.
@@ -59,6 +91,7 @@ pub struct Shared {
     pub rules: Mutex<IntakeRules>,
     pub policy: watch::Sender<Option<Published>>,
     pub counters: IntakeCounters,
+    pub recent: Mutex<RecentChunks>,
     pub chunks: mpsc::Sender<TrajectoryChunk>,
 }
 
@@ -100,6 +133,14 @@ impl Shared {
                     "policy version {} is stale (latest {latest}, lag bound {})",
                     chunk.policy_version, rules.max_policy_lag
                 ),
+            ));
+        }
+        let digest = chunk_digest(chunk);
+        if !self.recent.lock().expect("recent chunks lock").insert(digest.clone()) {
+            self.counters.duplicate.fetch_add(1, Ordering::Relaxed);
+            return Err((
+                false,
+                format!("chunk {digest} (sequence {}) was received before", chunk.sequence),
             ));
         }
         Ok(())
@@ -208,7 +249,28 @@ impl Learner for LearnerService {
 
 #[cfg(test)]
 mod tests {
-    use super::is_stale;
+    use super::{is_stale, RecentChunks};
+
+    /// The chaos soak's `rollouts: 2 used twice`: an actor that lost the coordinator registered again,
+    /// rolled out its version's rollout once more from the same seeds, and the learner trained on it in
+    /// the next update too (at policy lag 1).
+    #[test]
+    fn regression_a_rollout_received_twice_is_refused_the_second_time() {
+        let mut recent = RecentChunks::default();
+        assert!(recent.insert("e3b490d0d1907151".into()));
+        assert!(recent.insert("f9617957259eaf2d".into()));
+        assert!(!recent.insert("e3b490d0d1907151".into()));
+    }
+
+    #[test]
+    fn the_recent_chunks_forget_the_oldest_beyond_their_capacity() {
+        let mut recent = RecentChunks::default();
+        for i in 0..=RecentChunks::CAPACITY {
+            assert!(recent.insert(i.to_string()));
+        }
+        assert!(recent.insert("0".into()), "the oldest was forgotten");
+        assert!(!recent.insert(RecentChunks::CAPACITY.to_string()));
+    }
 
     #[test]
     fn versions_outside_the_lag_bound_are_stale() {
