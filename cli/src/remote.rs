@@ -53,7 +53,7 @@ pub fn describe(reply: &StatusReply) -> String {
     let actors: Vec<_> = reply.participants.iter().filter(|p| p.role() == Role::Actor).collect();
     let alive = actors.iter().filter(|p| p.alive).count();
     let mut text = format!(
-        "run {} {}\nphase {} ({}) iteration {}/{} epoch {}{}\nlearner: fps {:.0} | mean reward {:.3} | policy lag {:.2} | stale chunks {}\nactors: {alive} alive of {}\n",
+        "run {} {}\nphase {} ({}) iteration {}/{} epoch {}{}\nlearner: fps {:.0} | mean reward {:.3} | policy lag {:.2} | stale chunks {} | refused: {} malformed, {} wrong epoch, {} repeated\nactors: {alive} alive of {}\n",
         run.run_id,
         run.status().as_str_name(),
         phase.name,
@@ -66,6 +66,9 @@ pub fn describe(reply: &StatusReply) -> String {
         gauge("mean_reward"),
         gauge("policy_lag"),
         gauge("stale_chunks"),
+        gauge("refused_malformed_chunks"),
+        gauge("refused_wrong_epoch_chunks"),
+        gauge("refused_repeated_chunks"),
         actors.len(),
     );
     for actor in actors {

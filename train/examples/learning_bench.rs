@@ -24,6 +24,7 @@ use clap::Parser;
 use hover_actor::eval::{evaluate, table_modes, EvalConfig, EvalResults};
 use hover_actor::role::env_spec;
 use hover_core::file_names::{ENV_SPEC_FILE, RUN_CONFIG_FILE};
+use hover_core::math::{wrap_angle, yaw, DQuat};
 use hover_core::motion::{builtin, gait_summary, import_file, ImportOptions, MotionClip, MotionLibrary};
 use hover_core::policy::MlpPolicy;
 use hover_core::robot::RobotModel;
@@ -72,8 +73,11 @@ const STANDING_PREFIXES: [&str; 6] = ["stand_", "wave_", "reach_", "torso_turn_"
 
 /// A reference clip counts as standing when its pelvis travels less than this (m) ...
 const STANDING_MAX_TRAVEL_M: f64 = 0.5;
-/// ... and stays within this fraction of its first height (no crawling, rolling or jumping).
+/// ... and stays within this fraction of its first height (no crawling, rolling or jumping) ...
 const STANDING_HEIGHT_BAND: f64 = 0.15;
+/// ... and its heading spans less than this (rad): a turn on the spot (DeepMimic's `dance_spin`, a full
+/// turn in one second) belongs with the turning clips, not the standing ones.
+const STANDING_MAX_TURN_RAD: f64 = std::f64::consts::FRAC_PI_2;
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
@@ -303,15 +307,28 @@ fn reference_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Little travel and a steady pelvis height over the part that is played.
+/// Little travel, a steady pelvis height and little turning over the part that is played.
 fn is_standing(model: &RobotModel, clip: &MotionClip, max_seconds: f64) -> bool {
-    let roots = &clip.frames().root_positions;
-    let played = ((max_seconds * clip.fps).ceil() as usize + 1).min(roots.len());
-    let first = roots[0].z;
-    let steady = roots[..played]
+    let frames = clip.frames();
+    let played = ((max_seconds * clip.fps).ceil() as usize + 1).min(frames.root_positions.len());
+    let first = frames.root_positions[0].z;
+    let steady = frames.root_positions[..played]
         .iter()
         .all(|p| (p.z - first).abs() <= STANDING_HEIGHT_BAND * first);
-    steady && gait_summary(model, clip).travel < STANDING_MAX_TRAVEL_M
+    steady
+        && heading_span(&frames.root_rotations[..played]) < STANDING_MAX_TURN_RAD
+        && gait_summary(model, clip).travel < STANDING_MAX_TRAVEL_M
+}
+
+/// The range of the unwrapped heading (rad): 2π for a full turn, while frame-to-frame jitter, which a sum
+/// of the steps would add up, stays small.
+fn heading_span(rotations: &[DQuat]) -> f64 {
+    let (mut heading, mut low, mut high) = (0.0f64, 0.0f64, 0.0f64);
+    for pair in rotations.windows(2) {
+        heading += wrap_angle(yaw(pair[1]) - yaw(pair[0]));
+        (low, high) = (low.min(heading), high.max(heading));
+    }
+    high - low
 }
 
 fn markdown(results: &[(String, EvalResults, EvalResults)]) -> String {

@@ -1,5 +1,5 @@
 //! Against running role processes: requests without the token are refused, oversized and malformed
-//! messages are refused with clear errors, a stale-policy chunk is dropped and counted, and an actor
+//! messages are refused with clear errors, a stale-policy chunk and a malformed one are counted, and an actor
 //! with a mismatched environment spec is refused at registration.
 
 use std::time::Duration;
@@ -109,15 +109,22 @@ async fn running_roles_refuse_bad_requests_with_clear_errors() {
     assert!(!ack.accepted && ack.stale, "{ack:?}");
     assert!(ack.reason.contains("policy version 1 is stale"), "{}", ack.reason);
 
-    // Counted: the learner reports the dropped chunk in its heartbeats.
+    // Counted: the learner reports the dropped chunk and the refused one in its heartbeats.
     let counted = tokio::task::spawn_blocking(move || {
         wait_for(&address, Duration::from_secs(10), |s| {
-            s.participants
-                .iter()
-                .any(|p| p.role() == Role::Learner && p.stats.as_ref().is_some_and(|st| st.chunks_dropped >= 1))
+            s.participants.iter().any(|p| {
+                p.role() == Role::Learner
+                    && p.stats.as_ref().is_some_and(|st| {
+                        st.chunks_dropped >= 1 && st.gauges.get("refused_malformed_chunks").is_some_and(|&n| n >= 1.0)
+                    })
+            })
         })
     })
     .await
     .unwrap();
-    assert!(counted.is_some(), "the stale chunk was not counted{}", run.logs_text());
+    assert!(
+        counted.is_some(),
+        "the stale and the malformed chunk were not both counted{}",
+        run.logs_text()
+    );
 }

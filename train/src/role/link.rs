@@ -81,9 +81,18 @@ pub async fn heartbeats(
         let mut stats = report.lock().map(|r| r.stats.clone()).unwrap_or_default();
         stats.gauges = report.lock().map(|r| r.gauges.clone()).unwrap_or_default();
         // The intake's counters are live, not only at the end of an iteration.
-        let stale = intake.counters.stale.load(std::sync::atomic::Ordering::Relaxed);
+        let counters = &intake.counters;
+        let load = |counter: &std::sync::atomic::AtomicU64| counter.load(std::sync::atomic::Ordering::Relaxed);
+        let stale = load(&counters.stale);
         stats.chunks_dropped = stale;
-        stats.gauges.insert("stale_chunks".into(), stale as f64);
+        for (gauge, count) in [
+            ("stale_chunks", stale),
+            ("refused_malformed_chunks", load(&counters.malformed)),
+            ("refused_wrong_epoch_chunks", load(&counters.wrong_epoch)),
+            ("refused_repeated_chunks", load(&counters.duplicate)),
+        ] {
+            stats.gauges.insert(gauge.into(), count as f64);
+        }
         let request = HeartbeatRequest {
             assigned_id: id.clone(),
             stats: Some(stats),

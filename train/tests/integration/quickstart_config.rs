@@ -17,6 +17,34 @@ fn quickstart_config_loads() {
 }
 
 #[test]
+fn the_quickstart_randomises_only_the_students_command() {
+    let config = RunConfig::load(Some(&config_path("quickstart.toml")), &[]).unwrap();
+    let r = &config.env.randomization;
+    let physical = [
+        r.friction.enabled,
+        r.link_mass.enabled,
+        r.torso_com.enabled,
+        r.pd_gains.enabled,
+        r.torque_noise.enabled,
+        r.push.enabled,
+        r.control_delay.enabled,
+    ];
+    assert_eq!(physical, [false; 7]);
+    assert!(
+        !config.env.randomization_curriculum.enabled,
+        "the noise at full amplitude from the start"
+    );
+    assert!(r.observation_noise.enabled);
+    let scales: Vec<_> = r
+        .observation_noise
+        .scales
+        .iter()
+        .map(|(k, &v)| (k.as_str(), v))
+        .collect();
+    assert_eq!(scales, [("command", 0.02)]);
+}
+
+#[test]
 fn the_official_config_loads_with_the_official_student_trainer() {
     let config = RunConfig::load(Some(&config_path("hover_official.toml")), &[]).unwrap();
     let dagger = &config.dagger;

@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@8e577a10baea30560eeb02fc74c9e115d4a2b73dc18d29d77b72857aef197a83
+root_height^0:@583e6aad4e96aa495ff9d80633ec500ee638eed79d21efcfddbbd6a0f35bb762

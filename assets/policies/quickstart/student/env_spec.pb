@@ -103,4 +103,4 @@ left_elbowS
 
 root_pitch\
 root_yaw_delta]
-root_height^0:@8173ee3002c68281413f1c606731a59e7524a144eb1cbe18bd3f98a2a0303259
+root_height^0:@975ce44f4c4d069a44a4f5c3051fa9d3a815afdd401374d62a5240b212c6ee0d
