@@ -40,12 +40,24 @@ fn every_specialist_config_fixes_its_mode_on_the_student_observation() {
 }
 
 #[test]
-fn every_baseline_trains_on_the_quickstart_motions() {
+fn every_baseline_trains_on_the_quickstart_motions_and_randomisation() {
     let quickstart = RunConfig::load(Some(&baseline("../quickstart.toml")), &[]).unwrap();
     for entry in std::fs::read_dir(baseline("")).unwrap() {
         let file = entry.unwrap().path();
         let config = RunConfig::load(Some(&file), &[]).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         assert_eq!(config.motions, quickstart.motions, "{}", file.display());
+        assert_eq!(
+            config.env.randomization,
+            quickstart.env.randomization,
+            "{}",
+            file.display()
+        );
+        assert_eq!(
+            config.env.randomization_curriculum,
+            quickstart.env.randomization_curriculum,
+            "{}",
+            file.display()
+        );
     }
 }
 
