@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 eval "$(scripts/setup-libtorch.sh)"
-cargo build --release --locked -p hover-cli -p hover-train -p hover-actor --bins
+eval "$(scripts/setup-mujoco.sh)"
+# With the MuJoCo engine, so that `hover eval --engine mujoco` (sim2sim) works on what this trains.
+cargo build --release --locked -p hover-cli -p hover-train -p hover-actor --features hover-actor/mujoco --bins
 # runs/quickstart unless the arguments name another run directory (clap refuses a repeated flag).
 run_dir=(--run-dir runs/quickstart)
 for argument in "$@"; do

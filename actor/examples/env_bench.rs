@@ -1,6 +1,7 @@
 //! Environment steps per second against raw physics steps per second of the same worlds, in one run.
 //!
-//! `cargo run --release -p hover-actor --example env_bench -- [num_envs] [policy_steps] [rounds]`
+//! `cargo run --release -p hover-actor --example env_bench -- [num_envs] [policy_steps] [rounds] [engine]`
+//! (engine `rapier`, the default, or `mujoco` with `--features mujoco`).
 //!
 //! The environment's work beyond physics (reference sampling, kinematics, observations, rewards,
 //! terminations, resets) is the overhead printed at the end; the target is at most 15 %.
@@ -9,7 +10,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use hover_actor::env::{EnvConfig, VecEnv};
-use hover_actor::sim::{PhysicsParams, RobotSim};
+use hover_actor::sim::{simulator, Engine, PhysicsParams, SimConfig};
 use hover_core::motion::builtin;
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
@@ -20,16 +21,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let num_envs: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(16);
     let policy_steps: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(200);
+    let engine: Engine = args.get(4).map(|s| s.parse()).transpose()?.unwrap_or_default();
     let model = RobotModel::h1();
     let config = EnvConfig {
         num_envs,
         seed: 1,
+        sim: SimConfig {
+            engine,
+            ..SimConfig::default()
+        },
         ..EnvConfig::default()
     };
     let decimation = config.sim.decimation;
     let library = Arc::new(builtin::library());
     println!(
-        "{num_envs} environments, {policy_steps} policy steps, {} threads",
+        "{engine}: {num_envs} environments, {policy_steps} policy steps, {} threads",
         rayon::current_num_threads()
     );
 
@@ -48,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rounds: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5);
     let mut env = VecEnv::new(&model, &config, library)?;
     let mut worlds = (0..num_envs)
-        .map(|_| RobotSim::new(&model, &config.sim, &PhysicsParams::nominal(&model)))
+        .map(|_| simulator(&model, &config.sim, &PhysicsParams::nominal(&model)))
         .collect::<Result<Vec<_>, _>>()?;
     let standing = RobotState::default_standing(&model);
     let (mut env_seconds, mut raw_seconds, mut episodes) = (f64::INFINITY, f64::INFINITY, 0);

@@ -1,24 +1,26 @@
-//! Benchmark of the rapier H1 against MuJoCo on the same robot file, dt and gains, in the same run:
+//! Benchmark of the rapier H1 against MuJoCo on the same robot model, dt and gains, in the same run:
 //! physics steps per second (1 world on 1 thread; N worlds on all cores), and fidelity figures for a set
 //! of solver settings (standing drift, trajectory difference to MuJoCo under a fixed action sequence).
+//! Both engines are stepped from Rust through the project's `Simulator` interface; MuJoCo is the
+//! `mujoco` engine on the generated MJCF (implicitfast, the same PD law).
 //!
-//! `cargo run --release -p hover-actor --example sim_bench [-- --quick] [--mujoco-integrator NAME]`
-//! (MuJoCo's integrator, `implicitfast` by default). MuJoCo comes from
-//! `scripts/setup-bench.sh` (or `HOVER_BENCH_PYTHON`); without it the MuJoCo columns are skipped.
+//! `eval "$(scripts/setup-mujoco.sh)" && cargo run --release -p hover-actor --features mujoco --example
+//! sim_bench [-- --quick]`; built without the feature, the MuJoCo columns are skipped.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::collections::HashMap;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
-use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig};
+use anyhow::{Context, Result};
+use hover_actor::sim::{simulator, Actuator, Engine, LimitRows, PhysicsParams, SimConfig, Simulator};
 use hover_core::math::DVec3;
 use hover_core::robot::RobotModel;
 use rayon::prelude::*;
-use serde_json::{json, Value};
 
-const ROBOT_TOML: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/robots/h1/h1.toml");
-const MUJOCO_SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/mujoco_step.py");
+/// MuJoCo's figures of the same scenarios: the speed of one standing world and the trajectories.
+struct Reference {
+    steps_per_second: f64,
+    trajectories: HashMap<&'static str, Vec<Vec<f64>>>,
+}
 
 /// Gains of fixed-target standing (as the standing test): hips and knees ×5, ankles ×40, leg damping ×3.
 fn standing_params(model: &RobotModel) -> PhysicsParams {
@@ -60,7 +62,7 @@ fn scenarios(model: &RobotModel, control_dt: f64) -> Vec<(&'static str, Vec<Vec<
 }
 
 /// Pelvis position and joint angles after each control step.
-fn rapier_rows(sim: &mut RobotSim, model: &RobotModel, targets: &[Vec<f64>], lift: f64) -> Result<Vec<Vec<f64>>> {
+fn rows(sim: &mut dyn Simulator, model: &RobotModel, targets: &[Vec<f64>], lift: f64) -> Result<Vec<Vec<f64>>> {
     let mut start = hover_core::state::RobotState::default_standing(model);
     start.root.translation.z += lift;
     sim.reset(&start)?;
@@ -93,18 +95,14 @@ fn fidelity(
     model: &RobotModel,
     config: &SimConfig,
     params: &PhysicsParams,
-    scenario: &[(&str, Vec<Vec<f64>>)],
-    mujoco: Option<&Value>,
+    scenario: &[(&'static str, Vec<Vec<f64>>)],
+    mujoco: Option<&Reference>,
 ) -> Result<Fidelity> {
-    let mut sim = RobotSim::new(model, config, params)?;
-    let stand = rapier_rows(&mut sim, model, &scenario[0].1, 0.0)?;
-    let wave = rapier_rows(&mut sim, model, &scenario[1].1, 0.0)?;
-    let air = rapier_rows(&mut sim, model, &scenario[2].1, AIR_LIFT)?;
+    let trajectories = trajectories(model, config, params, scenario)?;
+    let (stand, wave, air) = (&trajectories["stand"], &trajectories["wave"], &trajectories["air"]);
     let start = model.spawn_height;
     let last = stand.last().context("empty scenario")?;
-    let reference = |name: &str| -> Option<Vec<Vec<f64>>> {
-        serde_json::from_value(mujoco?.get("trajectories")?.get(name)?.clone()).ok()
-    };
+    let reference = |name: &str| mujoco.and_then(|m| m.trajectories.get(name));
     let (mut wave_h, mut wave_q, mut stand_h, mut air_q) = (None, None, None, None);
     let q_rms = |a: &[Vec<f64>], b: &[Vec<f64>]| {
         rms(a
@@ -113,11 +111,11 @@ fn fidelity(
             .flat_map(|(a, b)| (3..a.len()).map(move |i| a[i] - b[i])))
     };
     if let Some(reference) = reference("air") {
-        air_q = Some(q_rms(&air, &reference));
+        air_q = Some(q_rms(air, reference));
     }
     if let Some(reference) = reference("wave") {
-        wave_h = Some(rms(wave.iter().zip(&reference).map(|(a, b)| a[2] - b[2])));
-        wave_q = Some(q_rms(&wave, &reference));
+        wave_h = Some(rms(wave.iter().zip(reference).map(|(a, b)| a[2] - b[2])));
+        wave_q = Some(q_rms(wave, reference));
     }
     if let Some(reference) = reference("stand") {
         stand_h = reference.last().map(|b| last[2] - b[2]);
@@ -132,9 +130,27 @@ fn fidelity(
     })
 }
 
-/// Physics steps per second of one world on the calling thread, standing.
+/// Each scenario's rows (pelvis position and joint angles per control step) on `config`'s engine.
+fn trajectories(
+    model: &RobotModel,
+    config: &SimConfig,
+    params: &PhysicsParams,
+    scenario: &[(&'static str, Vec<Vec<f64>>)],
+) -> Result<HashMap<&'static str, Vec<Vec<f64>>>> {
+    let mut sim = simulator(model, config, params)?;
+    scenario
+        .iter()
+        .map(|(name, targets)| {
+            let lift = if *name == "air" { AIR_LIFT } else { 0.0 };
+            Ok((*name, rows(sim.as_mut(), model, targets, lift)?))
+        })
+        .collect()
+}
+
+/// Physics steps per second of one world on the calling thread, standing (the robot must still stand at
+/// the end, or the figure would time a robot lying down).
 fn single_world_speed(model: &RobotModel, config: &SimConfig, params: &PhysicsParams, steps: usize) -> Result<f64> {
-    let mut sim = RobotSim::new(model, config, params)?;
+    let mut sim = simulator(model, config, params)?;
     sim.set_joint_targets(&model.default_q())?;
     for _ in 0..200 {
         sim.step();
@@ -143,7 +159,14 @@ fn single_world_speed(model: &RobotModel, config: &SimConfig, params: &PhysicsPa
     for _ in 0..steps {
         sim.step();
     }
-    Ok(steps as f64 / start.elapsed().as_secs_f64())
+    let elapsed = start.elapsed().as_secs_f64();
+    let height = sim.state().root.translation.z;
+    anyhow::ensure!(
+        height > 0.9 && !sim.non_foot_ground_contact(),
+        "{}: the robot fell while it was timed (pelvis at {height:.3} m)",
+        config.engine
+    );
+    Ok(steps as f64 / elapsed)
 }
 
 /// Total physics steps per second of `worlds` worlds stepped in parallel by rayon.
@@ -156,7 +179,7 @@ fn parallel_speed(
 ) -> Result<f64> {
     let mut sims = (0..worlds)
         .map(|_| {
-            let mut sim = RobotSim::new(model, config, params)?;
+            let mut sim = simulator(model, config, params)?;
             sim.set_joint_targets(&model.default_q())?;
             Ok(sim)
         })
@@ -170,51 +193,22 @@ fn parallel_speed(
     Ok((worlds * steps) as f64 / start.elapsed().as_secs_f64())
 }
 
-fn bench_python() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("HOVER_BENCH_PYTHON") {
-        return Some(PathBuf::from(p));
-    }
-    let cache = std::env::var_os("HOVER_CACHE").map(PathBuf::from).or_else(|| {
-        std::env::var_os("XDG_CACHE_HOME")
-            .map(PathBuf::from)
-            .or_else(|| std::env::var_os("HOME").map(|h| Path::new(&h).join(".cache")))
-            .map(|c| c.join("hover"))
-    })?;
-    let python = cache.join("bench-venv/bin/python");
-    python.exists().then_some(python)
-}
-
+/// MuJoCo's speed and trajectories under `config`, or why there are none.
 fn run_mujoco(
+    model: &RobotModel,
     config: &SimConfig,
     params: &PhysicsParams,
-    scenario: &[(&str, Vec<Vec<f64>>)],
+    scenario: &[(&'static str, Vec<Vec<f64>>)],
     steps: usize,
-    integrator: &str,
-) -> Result<Value> {
-    let python = bench_python().context("no MuJoCo: run scripts/setup-bench.sh (or set HOVER_BENCH_PYTHON)")?;
-    let file = std::env::temp_dir().join(format!("hover-sim-bench-{}.json", std::process::id()));
-    let trajectories: serde_json::Map<String, Value> =
-        scenario.iter().map(|(name, t)| (name.to_string(), json!(t))).collect();
-    let spec = json!({
-        "dt": config.dt,
-        "decimation": config.decimation,
-        "scales": {"stiffness": params.stiffness_scales, "damping": params.damping_scales},
-        "trajectories": trajectories,
-        "lift": {"air": AIR_LIFT},
-    });
-    std::fs::write(&file, spec.to_string())?;
-    let output = Command::new(&python)
-        .arg(MUJOCO_SCRIPT)
-        .args(["--robot", ROBOT_TOML, "--scenario"])
-        .arg(&file)
-        .args(["--steps", &steps.to_string(), "--integrator", integrator])
-        .output()
-        .with_context(|| format!("running {}", python.display()))?;
-    let _ = std::fs::remove_file(&file);
-    if !output.status.success() {
-        bail!("{MUJOCO_SCRIPT} failed: {}", String::from_utf8_lossy(&output.stderr));
-    }
-    Ok(serde_json::from_slice(&output.stdout)?)
+) -> Result<Reference> {
+    let config = SimConfig {
+        engine: Engine::Mujoco,
+        ..config.clone()
+    };
+    Ok(Reference {
+        steps_per_second: single_world_speed(model, &config, params, steps)?,
+        trajectories: trajectories(model, &config, params, scenario)?,
+    })
 }
 
 fn opt(v: Option<f64>, scale: f64, decimals: usize, unit: &str) -> String {
@@ -229,7 +223,7 @@ fn print_levers(
     base: &SimConfig,
     params: &PhysicsParams,
     scenario: &[(&'static str, Vec<Vec<f64>>)],
-    mujoco: Option<&Value>,
+    mujoco: Option<&Reference>,
     steps: usize,
 ) -> Result<()> {
     let before = SimConfig {
@@ -269,7 +263,7 @@ fn print_levers(
         v[v.len() / 2]
     };
     let speeds: Vec<f64> = samples.iter_mut().map(median).collect();
-    let mujoco_speed = mujoco.and_then(|m| m["steps_per_second"].as_f64());
+    let mujoco_speed = mujoco.map(|m| m.steps_per_second);
     println!();
     println!(
         "{:<38} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11}",
@@ -293,25 +287,19 @@ fn print_levers(
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
-    let integrator = args
-        .iter()
-        .position(|a| a == "--mujoco-integrator")
-        .and_then(|i| args.get(i + 1))
-        .map_or("implicitfast", String::as_str);
     let steps = if quick { 2_000 } else { 20_000 };
     let model = RobotModel::h1();
     let params = standing_params(&model);
     let base = SimConfig::default();
     let scenario = scenarios(&model, base.control_dt());
 
-    let mujoco = match run_mujoco(&base, &params, &scenario, steps, integrator) {
+    let mujoco = match run_mujoco(&model, &base, &params, &scenario, steps) {
         Ok(v) => Some(v),
         Err(e) => {
             eprintln!("MuJoCo skipped: {e:#}");
             None
         }
     };
-    let mujoco_speed = mujoco.as_ref().and_then(|m| m["steps_per_second"].as_f64());
 
     let threads = rayon::current_num_threads();
     let worlds = 4 * threads;
@@ -332,10 +320,9 @@ fn main() -> Result<()> {
         "rapier  {worlds} worlds, {threads} threads (rayon): {parallel:>9.0} steps/s ({:.0} per thread)",
         parallel / threads as f64
     );
-    if let (Some(m), Some(v)) = (mujoco_speed, mujoco.as_ref()) {
+    if let Some(m) = mujoco.as_ref().map(|m| m.steps_per_second) {
         println!(
-            "mujoco {} ({integrator}) 1 world, 1 thread: {m:>9.0} steps/s ({:.1} µs/step)",
-            v["mujoco_version"].as_str().unwrap_or("?"),
+            "mujoco  1 world, 1 thread (implicitfast): {m:>9.0} steps/s ({:.1} µs/step)",
             1e6 / m
         );
         println!("ratio rapier/mujoco (1 thread): {:.3}", single / m);
@@ -423,7 +410,8 @@ fn main() -> Result<()> {
         ),
     ];
     for (name, config) in &variants {
-        let speed = single_world_speed(&model, config, &params, steps / 4)?;
+        // A variant whose robot falls is timed anyway: its fall is the finding.
+        let speed = single_world_speed(&model, config, &params, steps / 4).unwrap_or(f64::NAN);
         let f = fidelity(&model, config, &params, &scenario, mujoco.as_ref())?;
         println!(
             "{name:<34} {speed:>10.0} {:>12} {:>11} {:>14} {:>12} {:>12} {:>12}",

@@ -6,7 +6,8 @@ use std::time::Instant;
 use crate::report::{write_report, Comparison, View};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use hover_actor::eval::{evaluate, table_modes, EvalConfig, PolicyInput};
+use hover_actor::eval::{evaluate, table_modes, EvalConfig, EvalResults, PolicyInput};
+use hover_actor::sim::Engine;
 use hover_coordinator::evaluation::{
     find_run_config, motion_source_from_arg, read_eval_file, resolve_policy, write_eval_outputs, EvalFile, Role,
     RunEnvironment, EVAL_JSON, EVAL_MARKDOWN,
@@ -49,6 +50,11 @@ pub struct EvalArgs {
     /// Name in reports; by default the run directory's name.
     #[arg(long)]
     pub label: Option<String>,
+    /// The physics engine to evaluate in (`rapier`, `mujoco`); by default the run's. An engine other
+    /// than the run's is a sim2sim evaluation: the policy is also evaluated in the run's engine and
+    /// sim2sim.md puts the two side by side.
+    #[arg(long)]
+    pub engine: Option<Engine>,
     /// Directory for eval.json and eval.md.
     #[arg(long)]
     pub out: PathBuf,
@@ -109,8 +115,10 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         config.switches.clear();
     }
     let label = args.label.clone().unwrap_or_else(|| run_label(&policy_path));
+    let trained_in = config.env.sim.engine;
+    let engine = args.engine.unwrap_or(trained_in);
     println!(
-        "evaluating {} ({} clips, {} seeds, environment from {})",
+        "evaluating {} in {engine} ({} clips, {} seeds, environment from {})",
         policy_path.display(),
         motions.len(),
         args.seeds,
@@ -119,29 +127,34 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
             .map_or("the defaults".into(), |p| p.display().to_string())
     );
     let started = Instant::now();
-    let results = evaluate(&label, &policy, &model, motions, &config)?;
-    let role = if results.policy_input == PolicyInput::Teacher {
-        Role::Oracle
-    } else {
-        args.role
+    let mut in_engine = |engine: Engine, out: &std::path::Path| -> Result<EvalResults> {
+        config.env.sim.engine = engine;
+        let results = evaluate(&label, &policy, &model, motions.clone(), &config)
+            .with_context(|| format!("evaluating in {engine}"))?;
+        let role = if results.policy_input == PolicyInput::Teacher {
+            Role::Oracle
+        } else {
+            args.role
+        };
+        let file = EvalFile {
+            role,
+            policy: policy_path.display().to_string(),
+            results,
+        };
+        write_eval_outputs(out, &file)?;
+        print_modes(engine, &file.results);
+        Ok(file.results)
     };
-    let file = EvalFile {
-        role,
-        policy: policy_path.display().to_string(),
-        results,
-    };
-    write_eval_outputs(&args.out, &file)?;
-    for mode in &file.results.modes {
-        let m = &mode.summary.mean.all;
-        println!(
-            "{:<11} survival {:5.1}%  E_g-mpjpe {:7.1} mm  E_mpjpe {:6.1} mm  E_upper-j {:.3}  E_lower-j {:.3}",
-            mode.mode,
-            m.survival * 100.0,
-            m.g_mpjpe_mm,
-            m.mpjpe_mm,
-            m.upper_joint_rad,
-            m.lower_joint_rad
-        );
+    let results = in_engine(engine, &args.out)?;
+    if engine != trained_in {
+        let reference_dir = args.out.join(trained_in.name());
+        let reference = in_engine(trained_in, &reference_dir)?;
+        let table = sim2sim_table(&policy_path, trained_in, &reference, engine, &results);
+        let path = args.out.join(SIM2SIM_MARKDOWN);
+        hover_core::durable::replace_file(&path, table.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        print!("{table}");
+        println!("wrote {}", path.display());
     }
     println!(
         "wrote {} and {} in {} ({:.1} s)",
@@ -151,6 +164,54 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The side-by-side table of a sim2sim evaluation.
+const SIM2SIM_MARKDOWN: &str = "sim2sim.md";
+
+fn print_modes(engine: Engine, results: &EvalResults) {
+    for mode in &results.modes {
+        let m = &mode.summary.mean.all;
+        println!(
+            "{engine:<7} {:<11} survival {:5.1}%  E_g-mpjpe {:7.1} mm  E_mpjpe {:6.1} mm  E_upper-j {:.3}  E_lower-j {:.3}",
+            mode.mode,
+            m.survival * 100.0,
+            m.g_mpjpe_mm,
+            m.mpjpe_mm,
+            m.upper_joint_rad,
+            m.lower_joint_rad
+        );
+    }
+}
+
+/// Survival and tracking per mode in the engine the policy was trained in and in the other.
+fn sim2sim_table(
+    policy: &std::path::Path,
+    trained_in: Engine,
+    reference: &EvalResults,
+    engine: Engine,
+    results: &EvalResults,
+) -> String {
+    let mut table = format!(
+        "# sim2sim: {}\n\nTrained in {trained_in}, evaluated in {trained_in} and {engine} on the same clips and seeds.\n\n\
+         | mode | survival {trained_in} | survival {engine} | E_mpjpe {trained_in} (mm) | E_mpjpe {engine} (mm) | E_g-mpjpe {trained_in} (mm) | E_g-mpjpe {engine} (mm) |\n\
+         |---|---|---|---|---|---|---|\n",
+        policy.display()
+    );
+    for (a, b) in reference.modes.iter().zip(&results.modes) {
+        let mode = &b.mode;
+        let (a, b) = (&a.summary.mean.all, &b.summary.mean.all);
+        table.push_str(&format!(
+            "| {mode} | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.1} | {:.1} |\n",
+            a.survival * 100.0,
+            b.survival * 100.0,
+            a.mpjpe_mm,
+            b.mpjpe_mm,
+            a.g_mpjpe_mm,
+            b.g_mpjpe_mm
+        ));
+    }
+    table
 }
 
 /// The run directory's name for `RUN/phase/policy.safetensors`, else the file's parent's name.

@@ -115,6 +115,9 @@ struct RunArgs {
     /// Also write the report as JSON here.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// The physics engine of the simulated robot (`rapier`, `mujoco`); by default the policy's run's.
+    #[arg(long)]
+    engine: Option<hover_actor::sim::Engine>,
     /// Take commands from a teleoperation stream served at this address (e.g. `0.0.0.0:50070`) instead
     /// of the clip; needs `--realtime`. The clip's first frame is still the starting pose.
     #[arg(long, requires = "teleop_token")]
@@ -211,7 +214,11 @@ fn run(args: RunArgs) -> Result<()> {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         safety = SafetyConfig::from_toml_str(&text, &path.display().to_string())?;
     }
-    let env = &loaded.env;
+    let mut env = loaded.env.clone();
+    if let Some(engine) = args.engine {
+        env.sim.engine = engine;
+    }
+    let env = &env;
     let period = env.sim.control_dt();
     safety.period = period;
     let config = RuntimeConfig {

@@ -1,4 +1,4 @@
-//! The simulated H1 as a [`RobotInterface`] backend: one rapier world (`hover_actor::sim::RobotSim`)
+//! The simulated H1 as a [`RobotInterface`] backend: one world of the configured engine (rapier or MuJoCo)
 //! with the training environment's physics settings.
 //!
 //! A position command runs the simulator's PD law with the command's gains for one control period
@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig, SimError};
+use hover_actor::sim::{simulator, PhysicsParams, SimConfig, SimError, Simulator};
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 
@@ -25,7 +25,7 @@ pub enum StampClock {
 
 /// The simulated robot.
 pub struct SimRobot {
-    sim: RobotSim,
+    sim: Box<dyn Simulator>,
     nominal: PhysicsParams,
     params: PhysicsParams,
     clock: StampClock,
@@ -45,7 +45,7 @@ impl SimRobot {
         clock: StampClock,
     ) -> Result<SimRobot, SimError> {
         let nominal = PhysicsParams::nominal(model);
-        let mut sim = RobotSim::new(model, config, &nominal)?;
+        let mut sim = simulator(model, config, &nominal)?;
         sim.reset(initial)?;
         let mut robot = SimRobot {
             params: nominal.clone(),

@@ -5,6 +5,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hover_core::command::{CommandLayout, CommandMask};
+use hover_core::kinematics;
 use hover_core::math::DVec3;
 use hover_core::motion::MotionLibrary;
 use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
@@ -21,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::{ActionTargets, EnvConfig};
 use super::stats::{EndReason, EpisodeStats};
 use super::EnvError;
-use crate::sim::{PhysicsParams, RobotSim};
+use crate::sim::{simulator, PhysicsParams, Simulator};
 
 /// What every environment shares: the model, layouts, reward and termination rules, samplers.
 pub(crate) struct Shared {
@@ -98,7 +99,7 @@ struct Episode {
 
 pub(crate) struct Slot {
     index: usize,
-    sim: RobotSim,
+    sim: Box<dyn Simulator>,
     rng: ChaCha8Rng,
     episode: Episode,
     state: RobotState,
@@ -147,7 +148,7 @@ fn slot_seed(seed: u64, index: usize) -> u64 {
 impl Slot {
     pub fn new(shared: &Shared, index: usize) -> Result<Slot, EnvError> {
         let model = &shared.model;
-        let sim = RobotSim::new(model, &shared.config.sim, &PhysicsParams::nominal(model))?;
+        let sim = simulator(model, &shared.config.sim, &PhysicsParams::nominal(model))?;
         let n = model.num_joints();
         let state = RobotState::default_standing(model);
         let reference = MotionFrame::from_state(model, &state);
@@ -389,7 +390,11 @@ impl Slot {
                 self.index
             )));
         }
-        self.keypoints = KeypointStates::from_state(model, &self.state);
+        // The body frames of the state, by the model's kinematics: the keypoints' and the feet's (what
+        // the engine's own body frames agree with to 1 mm, tested per engine), computed once.
+        let poses = kinematics::body_poses(model, &self.state.root, &self.state.q);
+        let twists = kinematics::body_twists(model, &poses, self.state.root_twist, &self.state.qd);
+        self.keypoints = KeypointStates::from_body_frames(model, &poses, &twists);
         let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
         let motion_ended = motion_time > clip.duration() && !clip.looping;
@@ -397,8 +402,6 @@ impl Slot {
 
         self.sim.ground_contact_forces(&mut self.body_forces);
         self.foot_states.clear();
-        let poses = self.sim.body_poses();
-        let twists = self.sim.body_twists();
         for &foot in &model.feet {
             self.foot_states.push(FootState {
                 contact_force: self.body_forces[foot],
@@ -506,7 +509,7 @@ impl Slot {
             reference: KeypointView::of_reference(&self.reference),
             last_action: &self.last_action,
         };
-        if set.teacher {
+        if set.teacher && !set.critic {
             shared.teacher.write_teacher(&teacher_input, &mut self.output.teacher)?;
         }
         if set.critic {
@@ -520,6 +523,11 @@ impl Slot {
             shared
                 .teacher
                 .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
+            if set.teacher {
+                // The critic's observation begins with the teacher's: written once, copied.
+                let teacher = self.output.teacher.len();
+                self.output.teacher.copy_from_slice(&self.output.critic[..teacher]);
+            }
         }
         if set.student {
             let input = StudentInput {

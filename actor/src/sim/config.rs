@@ -47,6 +47,9 @@ pub enum LimitRows {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
+    /// The physics engine. The solver fields below (iterations, contact spring, actuator rows, CCD) are
+    /// rapier's; MuJoCo runs its own defaults (see docs/simulation.md).
+    pub engine: super::Engine,
     /// Physics time step (s).
     pub dt: f64,
     /// Physics steps per control step.
@@ -78,6 +81,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
+            engine: super::Engine::Rapier,
             dt: 0.005,
             decimation: 4,
             solver_iterations: 1,
@@ -96,8 +100,16 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// Checks every field's range; the error names the field.
+    /// Checks every field's range and that this build has the engine; the error names the field.
     pub fn validate(&self) -> Result<(), SimError> {
+        if !self.engine.is_available() {
+            return Err(SimError::EngineUnavailable(self.engine));
+        }
+        self.validate_fields()
+    }
+
+    /// [`SimConfig::validate`] without the engine's availability.
+    pub(super) fn validate_fields(&self) -> Result<(), SimError> {
         let err = |field, message: &str| {
             Err(SimError::Config {
                 field,

@@ -25,4 +25,10 @@ pub enum SimError {
     /// An input holds a NaN or an infinity.
     #[error("{what}: {index}-th value is not finite")]
     NotFinite { what: &'static str, index: usize },
+    /// The config names an engine this build does not carry.
+    #[error("sim config: engine: this build has no '{0}' engine (build with `--features mujoco` after `eval \"$(scripts/setup-mujoco.sh)\"`)")]
+    EngineUnavailable(super::Engine),
+    /// MuJoCo refused the generated model or failed a step.
+    #[error("mujoco: {0}")]
+    Mujoco(String),
 }

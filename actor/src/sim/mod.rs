@@ -1,6 +1,8 @@
-//! The robot simulated in rapier: one world per environment, the robot on a flat ground.
+//! The robot simulated on a flat ground, one world per environment, by one of two engines behind the
+//! [`Simulator`] trait: rapier ([`RobotSim`], the default) or MuJoCo (`MujocoSim`, the `mujoco` cargo
+//! feature, on the MJCF that [`mjcf`] generates from the same model).
 //!
-//! The articulation is a rapier multibody (reduced coordinates: a free root and one revolute degree of
+//! In rapier the articulation is a multibody (reduced coordinates: a free root and one revolute degree of
 //! freedom per actuated joint), so joints never drift apart. Masses, centres of mass and full inertia
 //! tensors, joint frames, axes, limits and effort limits come from the `RobotModel`; collision shapes are
 //! the model's primitives. The simulator speaks the domain's f64 types and converts to rapier's f32 at its
@@ -10,11 +12,18 @@ mod build;
 mod config;
 mod contacts;
 mod convert;
+mod engine;
 mod error;
+pub mod mjcf;
+#[cfg(feature = "mujoco")]
+mod mujoco_sim;
 mod robot_sim;
 
 pub use config::{Actuator, LimitRows, PhysicsParams, SimConfig};
+pub use engine::{simulator, Engine, Simulator};
 pub use error::SimError;
+#[cfg(feature = "mujoco")]
+pub use mujoco_sim::MujocoSim;
 pub use robot_sim::RobotSim;
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use rapier3d::prelude::*;
 
 use super::build::{self, BuiltWorld};
 use super::config::{Actuator, LimitRows, PhysicsParams, SimConfig};
+use super::engine::{Engine, Simulator};
 use super::{contacts, convert, SimError};
 
 /// Index of the revolute degree of freedom in a multibody joint's spatial coordinates (rapier's AngX).
@@ -129,124 +130,6 @@ impl RobotSim {
         Ok(sim)
     }
 
-    pub fn model(&self) -> &RobotModel {
-        &self.model
-    }
-
-    pub fn config(&self) -> &SimConfig {
-        &self.config
-    }
-
-    pub fn physics_params(&self) -> &PhysicsParams {
-        &self.params
-    }
-
-    /// Replaces friction, masses, the torso's centre of mass and the PD gain scales.
-    pub fn set_physics_params(&mut self, params: &PhysicsParams) -> Result<(), SimError> {
-        params.validate(&self.model)?;
-        self.params = params.clone();
-        let friction = params.friction as Real;
-        for (_, collider) in self.world.colliders.iter_mut() {
-            collider.set_friction(friction);
-        }
-        for (index, body) in self.model.bodies.iter().enumerate() {
-            let offset = build::com_offset(index, self.torso, params);
-            let mprops = build::mass_properties(body, params.mass_scales[index], offset)?;
-            self.world.bodies[self.bodies[index]].set_additional_mass_properties(mprops, false);
-        }
-        self.update_gains();
-        let state = self.state();
-        self.set_state(&state)
-    }
-
-    /// Rebuilds the world and puts the robot in `state`: no contact cache survives, so a reset simulator
-    /// steps exactly as a fresh one from the same state (the targets are kept).
-    pub fn reset(&mut self, state: &RobotState) -> Result<(), SimError> {
-        let built = build::build_world(&self.model, &self.config, &self.params)?;
-        self.world = built.world;
-        self.ground = built.ground;
-        self.bodies = built.bodies;
-        self.multibody = built.multibody;
-        self.links = built.links;
-        self.dofs = built.dofs;
-        self.update_motors();
-        self.set_state(state)
-    }
-
-    /// Puts the robot in `state`. The contacts' warm-start impulses of the previous state are kept (use
-    /// [`RobotSim::reset`] for a bit-exact fresh start).
-    pub fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
-        let n = self.model.num_joints();
-        check_len("state.q", &state.q, n)?;
-        check_len("state.qd", &state.qd, n)?;
-        if !state.is_finite() {
-            return Err(SimError::NotFinite {
-                what: "state",
-                index: first_non_finite(state),
-            });
-        }
-        if state.root.rotation.length() < 1e-6 {
-            return Err(SimError::ZeroRotation);
-        }
-        let root = Pose::new(state.root.translation, state.root.rotation.normalize());
-        self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
-        let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
-        for (j, joint) in self.model.joints.iter().enumerate() {
-            let Some(link) = mb.link_mut(self.links[joint.body]) else {
-                continue;
-            };
-            let data = link.joint.data;
-            link.joint = MultibodyJoint::new(data, false);
-            link.joint.apply_displacement(&[state.q[j] as Real]);
-        }
-        let (bodies, multibody_joints) = (&mut self.world.bodies, &mut self.world.multibody_joints);
-        let mb = multibody_in(multibody_joints, self.multibody);
-        mb.forward_kinematics(bodies, true);
-        mb.update_rigid_bodies(bodies, true);
-
-        let root_com = convert::dvec3(bodies[self.bodies[0]].mass_properties().world_com);
-        let omega = state.root_twist.angular;
-        let com_velocity = state.root_twist.linear + omega.cross(root_com - root.translation);
-        let mut v = mb.generalized_velocity_mut();
-        v.fill(0.0);
-        for (k, value) in com_velocity.to_array().into_iter().chain(omega.to_array()).enumerate() {
-            v[k] = value as Real;
-        }
-        for (j, &qd) in state.qd.iter().enumerate() {
-            v[self.dofs[j]] = qd as Real;
-        }
-        self.torques.fill(0.0);
-        // The joints were recreated, springs and motors with them.
-        self.update_motors();
-        Ok(())
-    }
-
-    /// The generalised state, read back from the multibody.
-    pub fn state(&self) -> RobotState {
-        let mb = self.multibody();
-        let root = self.body_pose(0);
-        let v = mb.generalized_velocity();
-        let com_velocity = DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
-        let omega = DVec3::new(v[3] as f64, v[4] as f64, v[5] as f64);
-        let root_com = convert::dvec3(self.world.bodies[self.bodies[0]].mass_properties().world_com);
-        RobotState {
-            root,
-            root_twist: Twist {
-                linear: com_velocity + omega.cross(root.translation - root_com),
-                angular: omega,
-            },
-            q: self.joint_positions(),
-            qd: self.dofs.iter().map(|&d| v[d] as f64).collect(),
-        }
-    }
-
-    /// Joint angles in model order.
-    pub fn joint_positions(&self) -> Vec<f64> {
-        let mut q = vec![0.0; self.model.num_joints()];
-        self.read_joint_positions(&mut q);
-        q
-    }
-
     fn read_joint_positions(&self, q: &mut [f64]) {
         let mb = self.multibody();
         for (value, joint) in q.iter_mut().zip(&self.model.joints) {
@@ -260,76 +143,6 @@ impl RobotSim {
         let v = self.multibody().generalized_velocity();
         for (value, &dof) in qd.iter_mut().zip(&self.dofs) {
             *value = v[dof] as f64;
-        }
-    }
-
-    /// Sets the PD position targets (model joint order). Targets beyond a joint's limits are clamped to
-    /// them: a PD drive into a hard stop only loads the stop, and with 4 PGS iterations the motor would
-    /// win over the limit constraint by a few centi-radians. Non-finite targets are refused and the
-    /// previous ones kept.
-    pub fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        check_len("targets", targets, self.model.num_joints())?;
-        if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite { what: "targets", index });
-        }
-        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
-            *target = requested.clamp(joint.lower, joint.upper);
-        }
-        self.update_motors();
-        Ok(())
-    }
-
-    /// Sets an extra torque per joint (N·m, model joint order) added to the PD law from the next step on,
-    /// for torque noise. Each offset is clamped to ±effort, and the motor's own bound shrinks to
-    /// `effort − |offset|`, so the applied total stays within the effort limit.
-    pub fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
-        check_len("torque offsets", offsets, self.model.num_joints())?;
-        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite {
-                what: "torque offsets",
-                index,
-            });
-        }
-        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
-            *offset = requested.clamp(-joint.effort, joint.effort);
-        }
-        if self.torque_offsets.iter().all(|&t| t == 0.0) {
-            for &handle in &self.bodies {
-                self.world.bodies[handle].reset_torques(false);
-            }
-        }
-        self.update_motors();
-        Ok(())
-    }
-
-    /// The targets in force, clamped to the joint limits.
-    pub fn joint_targets(&self) -> &[f64] {
-        &self.targets
-    }
-
-    /// One physics step of `config.dt`.
-    pub fn step(&mut self) {
-        let (mut q, mut qd) = (std::mem::take(&mut self.q_before), std::mem::take(&mut self.qd_before));
-        self.read_joint_positions(&mut q);
-        self.read_joint_velocities(&mut qd);
-        (self.q_before, self.qd_before) = (q, qd);
-        self.update_limit_rows();
-        match self.config.actuator {
-            Actuator::ExplicitPd => {
-                for (j, joint) in self.model.joints.iter().enumerate() {
-                    let pd =
-                        self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
-                    self.torques[j] = (pd + self.torque_offsets[j]).clamp(-joint.effort, joint.effort);
-                }
-                self.apply_joint_couples(false);
-                self.world.step();
-            }
-            Actuator::ImplicitMotor => {
-                self.apply_torque_offsets();
-                self.world.step();
-                self.update_implicit_torques();
-            }
-            Actuator::ImplicitSpring => self.step_springs(),
         }
     }
 
@@ -359,129 +172,10 @@ impl RobotSim {
         }
     }
 
-    /// Physics steps the spring actuator took again with more motor rows (see [`Actuator::ImplicitSpring`]).
-    pub fn retaken_steps(&self) -> u64 {
-        self.retaken_steps
-    }
-
     fn apply_torque_offsets(&mut self) {
         if self.torque_offsets.iter().any(|&t| t != 0.0) {
             self.apply_joint_couples(true);
         }
-    }
-
-    /// Sets the targets, then runs `config.decimation` physics steps.
-    pub fn step_control(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        self.set_joint_targets(targets)?;
-        for _ in 0..self.config.decimation {
-            self.step();
-        }
-        Ok(())
-    }
-
-    /// The torque each joint's actuator applied during the last physics step (N·m, model joint order);
-    /// always within ±effort.
-    pub fn applied_torques(&self) -> &[f64] {
-        &self.torques
-    }
-
-    /// World pose of every body frame (indexed like `RobotModel::bodies`).
-    pub fn body_poses(&self) -> Vec<Pose> {
-        (0..self.bodies.len()).map(|b| self.body_pose(b)).collect()
-    }
-
-    /// World twist of every body frame's origin.
-    pub fn body_twists(&self) -> Vec<Twist> {
-        let mb = self.multibody();
-        let v = mb.generalized_velocity();
-        (0..self.bodies.len())
-            .map(|b| {
-                let spatial = mb.body_jacobian(self.links[b]) * v;
-                let com_velocity = DVec3::new(spatial[0] as f64, spatial[1] as f64, spatial[2] as f64);
-                let omega = DVec3::new(spatial[3] as f64, spatial[4] as f64, spatial[5] as f64);
-                let rb = &self.world.bodies[self.bodies[b]];
-                let com = convert::dvec3(rb.mass_properties().world_com);
-                let origin = convert::dvec3(rb.position().translation);
-                Twist {
-                    linear: com_velocity + omega.cross(origin - com),
-                    angular: omega,
-                }
-            })
-            .collect()
-    }
-
-    /// The ground's contact force on every body during the last physics step (N, world frame), indexed
-    /// like `RobotModel::bodies`; `out` is overwritten.
-    pub fn ground_contact_forces(&self, out: &mut [DVec3]) {
-        out.fill(DVec3::ZERO);
-        contacts::accumulate_ground_forces(
-            &self.world.narrow_phase,
-            &self.world.colliders,
-            self.ground,
-            self.config.dt,
-            out,
-        );
-    }
-
-    /// The ground's contact force on each foot during the last physics step (N, world frame), in
-    /// `RobotModel::feet` order.
-    pub fn foot_contact_forces(&self) -> Vec<DVec3> {
-        let mut per_body = vec![DVec3::ZERO; self.bodies.len()];
-        contacts::accumulate_ground_forces(
-            &self.world.narrow_phase,
-            &self.world.colliders,
-            self.ground,
-            self.config.dt,
-            &mut per_body,
-        );
-        self.model.feet.iter().map(|&f| per_body[f]).collect()
-    }
-
-    /// Bodies other than the feet that touch the ground (sorted, without repeats).
-    pub fn non_foot_ground_contacts(&self) -> Vec<usize> {
-        let mut touching = Vec::new();
-        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
-            if !self.model.feet.contains(&b) && !touching.contains(&b) {
-                touching.push(b);
-            }
-        });
-        touching.sort_unstable();
-        touching
-    }
-
-    /// True when a body other than a foot touches the ground.
-    pub fn non_foot_ground_contact(&self) -> bool {
-        let mut any = false;
-        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
-            any |= !self.model.feet.contains(&b);
-        });
-        any
-    }
-
-    /// A push that sets the root's horizontal velocity to `v.x`, `v.y` (m/s, world), keeping its vertical
-    /// velocity and every joint's.
-    pub fn set_root_horizontal_velocity(&mut self, v: DVec3) -> Result<(), SimError> {
-        if !v.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
-        let mb = self.multibody_mut();
-        let mut velocity = mb.generalized_velocity_mut();
-        velocity[0] = v.x as Real;
-        velocity[1] = v.y as Real;
-        Ok(())
-    }
-
-    /// A push: adds `dv` (m/s, world) to the velocity of the whole robot.
-    pub fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
-        if !dv.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
-        let mb = self.multibody_mut();
-        let mut v = mb.generalized_velocity_mut();
-        for (k, d) in dv.to_array().into_iter().enumerate() {
-            v[k] += d as Real;
-        }
-        Ok(())
     }
 
     fn body_pose(&self, body: usize) -> Pose {
@@ -627,6 +321,268 @@ impl RobotSim {
             self.world.bodies[self.bodies[child]].add_torque(torque, false);
             self.world.bodies[self.bodies[parent]].add_torque(-torque, false);
         }
+    }
+}
+
+impl Simulator for RobotSim {
+    fn engine(&self) -> Engine {
+        Engine::Rapier
+    }
+
+    fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    fn physics_params(&self) -> &PhysicsParams {
+        &self.params
+    }
+
+    fn set_physics_params(&mut self, params: &PhysicsParams) -> Result<(), SimError> {
+        params.validate(&self.model)?;
+        self.params = params.clone();
+        let friction = params.friction as Real;
+        for (_, collider) in self.world.colliders.iter_mut() {
+            collider.set_friction(friction);
+        }
+        for (index, body) in self.model.bodies.iter().enumerate() {
+            let offset = build::com_offset(index, self.torso, params);
+            let mprops = build::mass_properties(body, params.mass_scales[index], offset)?;
+            self.world.bodies[self.bodies[index]].set_additional_mass_properties(mprops, false);
+        }
+        self.update_gains();
+        let state = self.state();
+        self.set_state(&state)
+    }
+
+    fn reset(&mut self, state: &RobotState) -> Result<(), SimError> {
+        let built = build::build_world(&self.model, &self.config, &self.params)?;
+        self.world = built.world;
+        self.ground = built.ground;
+        self.bodies = built.bodies;
+        self.multibody = built.multibody;
+        self.links = built.links;
+        self.dofs = built.dofs;
+        self.update_motors();
+        self.set_state(state)
+    }
+
+    fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
+        let n = self.model.num_joints();
+        check_len("state.q", &state.q, n)?;
+        check_len("state.qd", &state.qd, n)?;
+        if !state.is_finite() {
+            return Err(SimError::NotFinite {
+                what: "state",
+                index: first_non_finite(state),
+            });
+        }
+        if state.root.rotation.length() < 1e-6 {
+            return Err(SimError::ZeroRotation);
+        }
+        let root = Pose::new(state.root.translation, state.root.rotation.normalize());
+        self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
+        let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let Some(link) = mb.link_mut(self.links[joint.body]) else {
+                continue;
+            };
+            let data = link.joint.data;
+            link.joint = MultibodyJoint::new(data, false);
+            link.joint.apply_displacement(&[state.q[j] as Real]);
+        }
+        let (bodies, multibody_joints) = (&mut self.world.bodies, &mut self.world.multibody_joints);
+        let mb = multibody_in(multibody_joints, self.multibody);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
+
+        let root_com = convert::dvec3(bodies[self.bodies[0]].mass_properties().world_com);
+        let omega = state.root_twist.angular;
+        let com_velocity = state.root_twist.linear + omega.cross(root_com - root.translation);
+        let mut v = mb.generalized_velocity_mut();
+        v.fill(0.0);
+        for (k, value) in com_velocity.to_array().into_iter().chain(omega.to_array()).enumerate() {
+            v[k] = value as Real;
+        }
+        for (j, &qd) in state.qd.iter().enumerate() {
+            v[self.dofs[j]] = qd as Real;
+        }
+        self.torques.fill(0.0);
+        // The joints were recreated, springs and motors with them.
+        self.update_motors();
+        Ok(())
+    }
+
+    fn state(&self) -> RobotState {
+        let mb = self.multibody();
+        let root = self.body_pose(0);
+        let v = mb.generalized_velocity();
+        let com_velocity = DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+        let omega = DVec3::new(v[3] as f64, v[4] as f64, v[5] as f64);
+        let root_com = convert::dvec3(self.world.bodies[self.bodies[0]].mass_properties().world_com);
+        RobotState {
+            root,
+            root_twist: Twist {
+                linear: com_velocity + omega.cross(root.translation - root_com),
+                angular: omega,
+            },
+            q: self.joint_positions(),
+            qd: self.dofs.iter().map(|&d| v[d] as f64).collect(),
+        }
+    }
+
+    fn joint_positions(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.model.num_joints()];
+        self.read_joint_positions(&mut q);
+        q
+    }
+
+    fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
+        check_len("targets", targets, self.model.num_joints())?;
+        if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NotFinite { what: "targets", index });
+        }
+        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
+            *target = requested.clamp(joint.lower, joint.upper);
+        }
+        self.update_motors();
+        Ok(())
+    }
+
+    fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
+        check_len("torque offsets", offsets, self.model.num_joints())?;
+        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NotFinite {
+                what: "torque offsets",
+                index,
+            });
+        }
+        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
+            *offset = requested.clamp(-joint.effort, joint.effort);
+        }
+        if self.torque_offsets.iter().all(|&t| t == 0.0) {
+            for &handle in &self.bodies {
+                self.world.bodies[handle].reset_torques(false);
+            }
+        }
+        self.update_motors();
+        Ok(())
+    }
+
+    fn joint_targets(&self) -> &[f64] {
+        &self.targets
+    }
+
+    fn step(&mut self) {
+        let (mut q, mut qd) = (std::mem::take(&mut self.q_before), std::mem::take(&mut self.qd_before));
+        self.read_joint_positions(&mut q);
+        self.read_joint_velocities(&mut qd);
+        (self.q_before, self.qd_before) = (q, qd);
+        self.update_limit_rows();
+        match self.config.actuator {
+            Actuator::ExplicitPd => {
+                for (j, joint) in self.model.joints.iter().enumerate() {
+                    let pd =
+                        self.stiffness[j] * (self.targets[j] - self.q_before[j]) - self.damping[j] * self.qd_before[j];
+                    self.torques[j] = (pd + self.torque_offsets[j]).clamp(-joint.effort, joint.effort);
+                }
+                self.apply_joint_couples(false);
+                self.world.step();
+            }
+            Actuator::ImplicitMotor => {
+                self.apply_torque_offsets();
+                self.world.step();
+                self.update_implicit_torques();
+            }
+            Actuator::ImplicitSpring => self.step_springs(),
+        }
+    }
+
+    fn retaken_steps(&self) -> u64 {
+        self.retaken_steps
+    }
+
+    fn applied_torques(&self) -> &[f64] {
+        &self.torques
+    }
+
+    fn body_poses(&self) -> Vec<Pose> {
+        (0..self.bodies.len()).map(|b| self.body_pose(b)).collect()
+    }
+
+    fn body_twists(&self) -> Vec<Twist> {
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        (0..self.bodies.len())
+            .map(|b| {
+                let spatial = mb.body_jacobian(self.links[b]) * v;
+                let com_velocity = DVec3::new(spatial[0] as f64, spatial[1] as f64, spatial[2] as f64);
+                let omega = DVec3::new(spatial[3] as f64, spatial[4] as f64, spatial[5] as f64);
+                let rb = &self.world.bodies[self.bodies[b]];
+                let com = convert::dvec3(rb.mass_properties().world_com);
+                let origin = convert::dvec3(rb.position().translation);
+                Twist {
+                    linear: com_velocity + omega.cross(origin - com),
+                    angular: omega,
+                }
+            })
+            .collect()
+    }
+
+    fn ground_contact_forces(&self, out: &mut [DVec3]) {
+        out.fill(DVec3::ZERO);
+        contacts::accumulate_ground_forces(
+            &self.world.narrow_phase,
+            &self.world.colliders,
+            self.ground,
+            self.config.dt,
+            out,
+        );
+    }
+
+    fn non_foot_ground_contacts(&self) -> Vec<usize> {
+        let mut touching = Vec::new();
+        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
+            if !self.model.feet.contains(&b) && !touching.contains(&b) {
+                touching.push(b);
+            }
+        });
+        touching.sort_unstable();
+        touching
+    }
+
+    fn non_foot_ground_contact(&self) -> bool {
+        let mut any = false;
+        contacts::for_each_ground_contact(&self.world.narrow_phase, &self.world.colliders, self.ground, |b| {
+            any |= !self.model.feet.contains(&b);
+        });
+        any
+    }
+
+    fn set_root_horizontal_velocity(&mut self, v: DVec3) -> Result<(), SimError> {
+        if !v.is_finite() {
+            return Err(SimError::NotFinite { what: "push", index: 0 });
+        }
+        let mb = self.multibody_mut();
+        let mut velocity = mb.generalized_velocity_mut();
+        velocity[0] = v.x as Real;
+        velocity[1] = v.y as Real;
+        Ok(())
+    }
+
+    fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
+        if !dv.is_finite() {
+            return Err(SimError::NotFinite { what: "push", index: 0 });
+        }
+        let mb = self.multibody_mut();
+        let mut v = mb.generalized_velocity_mut();
+        for (k, d) in dv.to_array().into_iter().enumerate() {
+            v[k] += d as Real;
+        }
+        Ok(())
     }
 }
 

@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::{DVector, Real};
 
-use super::{Actuator, PhysicsParams, RobotSim, SimConfig};
+use super::{Actuator, PhysicsParams, RobotSim, SimConfig, Simulator};
 
 /// Runs one physics step of `sim` and of a copy without actuators (effort 0) from the same state, and
 /// returns (the velocity change the actuators caused, the change the reported torques predict through

@@ -14,3 +14,4 @@ mod sim_determinism;
 mod sim_inputs;
 mod sim_standing;
 mod sim_state;
+mod sim_support;

@@ -1,26 +1,33 @@
 //! Actuation contracts: torques stay within the effort limits and joints within their limits, whatever the
 //! targets, for both actuator models.
 
-use hover_actor::sim::{Actuator, PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{Actuator, Engine, PhysicsParams, SimConfig, Simulator};
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::sim_support::{build, engines};
+
 /// Random targets up to 0.5 rad beyond each joint's limits, held for 0.2 s each, for 4 s, robot hanging
 /// 0.3 m above the ground and falling onto it.
-fn drive_beyond_limits(actuator: Actuator, check: impl FnMut(&RobotModel, &RobotSim)) {
-    drive_beyond_limits_with_noise(actuator, 0.0, check)
+fn drive_beyond_limits(engine: Engine, actuator: Actuator, check: impl FnMut(&RobotModel, &dyn Simulator)) {
+    drive_beyond_limits_with_noise(engine, actuator, 0.0, check)
 }
 
 /// As [`drive_beyond_limits`], with torque offsets drawn up to `noise · effort` at each control step.
-fn drive_beyond_limits_with_noise(actuator: Actuator, noise: f64, mut check: impl FnMut(&RobotModel, &RobotSim)) {
+fn drive_beyond_limits_with_noise(
+    engine: Engine,
+    actuator: Actuator,
+    noise: f64,
+    mut check: impl FnMut(&RobotModel, &dyn Simulator),
+) {
     let model = RobotModel::h1();
     let config = SimConfig {
         actuator,
         ..SimConfig::default()
     };
-    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    let mut sim = build(engine, &model, &config, &PhysicsParams::nominal(&model));
     let mut state = RobotState::default_standing(&model);
     state.root.translation.z += 0.3;
     sim.reset(&state).unwrap();
@@ -43,53 +50,80 @@ fn drive_beyond_limits_with_noise(actuator: Actuator, noise: f64, mut check: imp
             }
             for _ in 0..config.decimation {
                 sim.step();
-                check(&model, &sim);
+                check(&model, sim.as_ref());
             }
         }
     }
 }
 
-fn torques_within_effort(actuator: Actuator, noise: f64) {
+fn torques_within_effort(test: &str, actuators: &[Actuator], noise: f64) {
+    for engine in engines(test) {
+        for &actuator in actuators {
+            torques_within_effort_on(engine, actuator, noise);
+        }
+    }
+}
+
+fn torques_within_effort_on(engine: Engine, actuator: Actuator, noise: f64) {
     let (mut saturated, mut retaken) = (0, 0);
-    drive_beyond_limits_with_noise(actuator, noise, |model, sim| {
+    drive_beyond_limits_with_noise(engine, actuator, noise, |model, sim| {
         retaken = sim.retaken_steps();
         for (tau, joint) in sim.applied_torques().iter().zip(&model.joints) {
             assert!(
                 tau.is_finite() && tau.abs() <= joint.effort,
-                "{}: {tau} N·m",
+                "{engine} {actuator:?}: {}: {tau} N·m",
                 joint.name
             );
             saturated += (tau.abs() == joint.effort) as usize;
         }
     });
     // The drive is hard enough to reach the limits: otherwise this test would prove nothing.
-    assert!(saturated > 100, "only {saturated} saturated samples");
+    assert!(
+        saturated > 100,
+        "{engine} {actuator:?}: only {saturated} saturated samples"
+    );
     // And, for the springs, hard enough that impacts push some past their effort (those steps are taken
     // again on the motor row): the bound above holds because of the retake, not by luck.
     if actuator == Actuator::ImplicitSpring {
-        assert!(retaken > 0, "no step was retaken");
+        assert!(retaken > 0, "{engine}: no step was retaken");
     }
 }
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_implicit_spring() {
-    torques_within_effort(Actuator::ImplicitSpring, 0.0);
+    torques_within_effort(
+        "applied_torques_never_exceed_effort_limits_implicit_spring",
+        &[Actuator::ImplicitSpring],
+        0.0,
+    );
 }
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_implicit_motor() {
-    torques_within_effort(Actuator::ImplicitMotor, 0.0);
+    torques_within_effort(
+        "applied_torques_never_exceed_effort_limits_implicit_motor",
+        &[Actuator::ImplicitMotor],
+        0.0,
+    );
 }
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_with_torque_noise() {
-    torques_within_effort(Actuator::ImplicitSpring, 0.5);
-    torques_within_effort(Actuator::ImplicitMotor, 0.5);
-    torques_within_effort(Actuator::ExplicitPd, 0.5);
+    torques_within_effort(
+        "applied_torques_never_exceed_effort_limits_with_torque_noise",
+        &[Actuator::ImplicitSpring, Actuator::ImplicitMotor, Actuator::ExplicitPd],
+        0.5,
+    );
 }
 
 #[test]
 fn a_torque_offset_drives_a_joint_without_gains() {
+    for engine in engines("a_torque_offset_drives_a_joint_without_gains") {
+        a_torque_offset_drives_a_joint_without_gains_on(engine);
+    }
+}
+
+fn a_torque_offset_drives_a_joint_without_gains_on(engine: Engine) {
     let model = RobotModel::h1();
     let config = SimConfig {
         gravity: 0.0,
@@ -98,17 +132,17 @@ fn a_torque_offset_drives_a_joint_without_gains() {
     let mut params = PhysicsParams::nominal(&model);
     params.stiffness_scales.fill(0.0);
     params.damping_scales.fill(0.0);
-    let mut sim = RobotSim::new(&model, &config, &params).unwrap();
+    let mut sim = build(engine, &model, &config, &params);
     let elbow = model.joint_index("left_elbow").unwrap();
     let mut offsets = vec![0.0; model.num_joints()];
     offsets[elbow] = 2.0;
     sim.set_joint_torque_offsets(&offsets).unwrap();
     for _ in 0..10 {
         sim.step();
-        assert_eq!(sim.applied_torques()[elbow], 2.0);
+        assert_eq!(sim.applied_torques()[elbow], 2.0, "{engine}");
     }
     let qd = sim.state().qd[elbow];
-    assert!(qd > 0.5, "the elbow turns with the offset: {qd} rad/s");
+    assert!(qd > 0.5, "{engine}: the elbow turns with the offset: {qd} rad/s");
     offsets[elbow] = 0.0;
     sim.set_joint_torque_offsets(&offsets).unwrap();
     let before = sim.state().qd[elbow];
@@ -117,13 +151,17 @@ fn a_torque_offset_drives_a_joint_without_gains() {
     }
     assert!(
         (sim.state().qd[elbow] - before).abs() < 0.5 * before.abs(),
-        "it coasts once the offset is gone"
+        "{engine}: it coasts once the offset is gone"
     );
 }
 
 #[test]
 fn applied_torques_never_exceed_effort_limits_explicit_pd() {
-    torques_within_effort(Actuator::ExplicitPd, 0.0);
+    torques_within_effort(
+        "applied_torques_never_exceed_effort_limits_explicit_pd",
+        &[Actuator::ExplicitPd],
+        0.0,
+    );
 }
 
 #[test]
@@ -133,14 +171,16 @@ fn joint_limits_hold_when_targets_exceed_them() {
     // the motor rows, 0.10 under the springs), and 4 PGS iterations take a few steps to push it back.
     const HARD_BOUND: f64 = 0.15;
     const SOFT_BOUND: f64 = 0.02;
-    for actuator in [Actuator::ImplicitSpring, Actuator::ImplicitMotor] {
-        limits_hold(actuator, HARD_BOUND, SOFT_BOUND);
+    for engine in engines("joint_limits_hold_when_targets_exceed_them") {
+        for actuator in [Actuator::ImplicitSpring, Actuator::ImplicitMotor] {
+            limits_hold(engine, actuator, HARD_BOUND, SOFT_BOUND);
+        }
     }
 }
 
-fn limits_hold(actuator: Actuator, hard_bound: f64, soft_bound: f64) {
+fn limits_hold(engine: Engine, actuator: Actuator, hard_bound: f64, soft_bound: f64) {
     let (mut worst, mut beyond_soft, mut samples) = (0.0f64, 0usize, 0usize);
-    drive_beyond_limits(actuator, |model, sim| {
+    drive_beyond_limits(engine, actuator, |model, sim| {
         for (q, joint) in sim.state().q.iter().zip(&model.joints) {
             let excess = (joint.lower - q).max(q - joint.upper).max(0.0);
             worst = worst.max(excess);
@@ -148,7 +188,7 @@ fn limits_hold(actuator: Actuator, hard_bound: f64, soft_bound: f64) {
             samples += 1;
             assert!(
                 excess <= hard_bound,
-                "{}: q = {q} outside [{}, {}]",
+                "{engine} {actuator:?}: {}: q = {q} outside [{}, {}]",
                 joint.name,
                 joint.lower,
                 joint.upper
@@ -157,24 +197,37 @@ fn limits_hold(actuator: Actuator, hard_bound: f64, soft_bound: f64) {
     });
     let fraction = beyond_soft as f64 / samples as f64;
     eprintln!(
-        "{actuator:?}: worst limit overshoot {worst:.4} rad; {:.3} % of samples beyond {soft_bound} rad",
+        "{engine} {actuator:?}: worst limit overshoot {worst:.4} rad; {:.3} % of samples beyond {soft_bound} rad",
         100.0 * fraction
     );
+    // MuJoCo's limits are soft constraints (a 10 ms time constant at the stiffest stable setting):
+    // a joint pressed into its stop by its PD sits slightly beyond it for longer than under rapier's
+    // hard stop (measured: 1.5 % of samples beyond 0.02 rad against rapier's 0.4 %).
+    let allowed = match engine {
+        Engine::Rapier => 0.005,
+        Engine::Mujoco => 0.02,
+    };
     assert!(
-        fraction < 0.005,
-        "{actuator:?}: {} % of samples beyond {soft_bound} rad",
+        fraction < allowed,
+        "{engine} {actuator:?}: {} % of samples beyond {soft_bound} rad",
         100.0 * fraction
     );
 }
 
 #[test]
 fn explicit_pd_reports_the_clamped_pd_law_of_the_step_start() {
+    for engine in engines("explicit_pd_reports_the_clamped_pd_law_of_the_step_start") {
+        explicit_pd_reports_the_law(engine);
+    }
+}
+
+fn explicit_pd_reports_the_law(engine: Engine) {
     let model = RobotModel::h1();
     let config = SimConfig {
         actuator: Actuator::ExplicitPd,
         ..SimConfig::default()
     };
-    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    let mut sim = build(engine, &model, &config, &PhysicsParams::nominal(&model));
     let targets: Vec<f64> = model.joints.iter().map(|j| j.upper).collect();
     sim.set_joint_targets(&targets).unwrap();
     for _ in 0..5 {
@@ -185,7 +238,7 @@ fn explicit_pd_reports_the_clamped_pd_law_of_the_step_start() {
             let expected = law.clamp(-joint.effort, joint.effort);
             assert!(
                 (sim.applied_torques()[j] - expected).abs() < 1e-3 * joint.effort.max(1.0),
-                "{}",
+                "{engine}: {}",
                 joint.name
             );
         }

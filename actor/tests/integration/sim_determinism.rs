@@ -2,9 +2,11 @@
 //! simulator steps exactly as a fresh one, and leaving out the limit rows that cannot push changes
 //! nothing.
 
-use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig, Simulator};
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
+
+use crate::sim_support::{build, engines};
 
 fn state_bits(state: &RobotState) -> Vec<u64> {
     let t = state.root.translation;
@@ -28,7 +30,7 @@ fn targets(model: &RobotModel, step: usize) -> Vec<f64> {
         .collect()
 }
 
-fn trajectory(sim: &mut RobotSim, model: &RobotModel, steps: usize) -> Vec<Vec<u64>> {
+fn trajectory(sim: &mut dyn Simulator, model: &RobotModel, steps: usize) -> Vec<Vec<u64>> {
     (0..steps)
         .map(|step| {
             sim.step_control(&targets(model, step)).unwrap();
@@ -49,21 +51,33 @@ fn trajectory(sim: &mut RobotSim, model: &RobotModel, steps: usize) -> Vec<Vec<u
 fn same_state_and_actions_give_bit_identical_trajectories() {
     let model = RobotModel::h1();
     let params = PhysicsParams::nominal(&model);
-    let mut a = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
-    let mut b = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
-    assert_eq!(trajectory(&mut a, &model, 150), trajectory(&mut b, &model, 150));
+    for engine in engines("same_state_and_actions_give_bit_identical_trajectories") {
+        let mut a = build(engine, &model, &SimConfig::default(), &params);
+        let mut b = build(engine, &model, &SimConfig::default(), &params);
+        assert_eq!(
+            trajectory(a.as_mut(), &model, 150),
+            trajectory(b.as_mut(), &model, 150),
+            "{engine}"
+        );
+    }
 }
 
 #[test]
 fn reset_simulator_steps_exactly_as_a_fresh_one() {
     let model = RobotModel::h1();
     let params = PhysicsParams::nominal(&model);
-    let mut used = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
-    trajectory(&mut used, &model, 60);
-    used.reset(&RobotState::default_standing(&model)).unwrap();
-    used.set_joint_targets(&model.default_q()).unwrap();
-    let mut fresh = RobotSim::new(&model, &SimConfig::default(), &params).unwrap();
-    assert_eq!(trajectory(&mut used, &model, 100), trajectory(&mut fresh, &model, 100));
+    for engine in engines("reset_simulator_steps_exactly_as_a_fresh_one") {
+        let mut used = build(engine, &model, &SimConfig::default(), &params);
+        trajectory(used.as_mut(), &model, 60);
+        used.reset(&RobotState::default_standing(&model)).unwrap();
+        used.set_joint_targets(&model.default_q()).unwrap();
+        let mut fresh = build(engine, &model, &SimConfig::default(), &params);
+        assert_eq!(
+            trajectory(used.as_mut(), &model, 100),
+            trajectory(fresh.as_mut(), &model, 100),
+            "{engine}"
+        );
+    }
 }
 
 #[test]

@@ -1,17 +1,25 @@
 //! Bad inputs are refused with an error naming them, and leave the simulator as it was.
 
-use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig, SimError};
+use hover_actor::sim::{simulator, Engine, PhysicsParams, SimConfig, SimError, Simulator};
 use hover_core::math::DVec3;
 use hover_core::robot::RobotModel;
 
-fn sim(model: &RobotModel) -> RobotSim {
-    RobotSim::new(model, &SimConfig::default(), &PhysicsParams::nominal(model)).unwrap()
+use crate::sim_support::{build, engines};
+
+fn sim(engine: Engine, model: &RobotModel) -> Box<dyn Simulator> {
+    build(engine, model, &SimConfig::default(), &PhysicsParams::nominal(model))
 }
 
 #[test]
 fn wrong_lengths_and_non_finite_values_are_refused() {
+    for engine in engines("wrong_lengths_and_non_finite_values_are_refused") {
+        wrong_inputs_are_refused(engine);
+    }
+}
+
+fn wrong_inputs_are_refused(engine: Engine) {
     let model = RobotModel::h1();
-    let mut sim = sim(&model);
+    let mut sim = sim(engine, &model);
     let before = sim.state();
     assert!(matches!(
         sim.set_joint_targets(&[0.0; 3]),
@@ -44,30 +52,38 @@ fn wrong_lengths_and_non_finite_values_are_refused() {
     state.root.rotation = hover_core::math::DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
     assert!(matches!(sim.set_state(&state), Err(SimError::ZeroRotation)));
     assert!(sim.apply_root_push(DVec3::new(f64::NAN, 0.0, 0.0)).is_err());
-    assert_eq!(sim.state(), before);
+    assert_eq!(sim.state(), before, "{engine}");
 }
 
 #[test]
 fn bad_config_and_params_name_their_field() {
+    for engine in engines("bad_config_and_params_name_their_field") {
+        bad_config_and_params_name_their_field_on(engine);
+    }
+}
+
+fn bad_config_and_params_name_their_field_on(engine: Engine) {
     let model = RobotModel::h1();
     let bad_dt = SimConfig {
+        engine,
         dt: -1.0,
         ..SimConfig::default()
     };
-    let err = RobotSim::new(&model, &bad_dt, &PhysicsParams::nominal(&model))
+    let err = simulator(&model, &bad_dt, &PhysicsParams::nominal(&model))
         .err()
         .unwrap();
-    assert!(err.to_string().contains("dt"), "{err}");
+    assert!(err.to_string().contains("dt"), "{engine}: {err}");
     let bad_torso = SimConfig {
+        engine,
         torso_body: "head".into(),
         ..SimConfig::default()
     };
-    let err = RobotSim::new(&model, &bad_torso, &PhysicsParams::nominal(&model))
+    let err = simulator(&model, &bad_torso, &PhysicsParams::nominal(&model))
         .err()
         .unwrap();
-    assert!(err.to_string().contains("torso_body"), "{err}");
+    assert!(err.to_string().contains("torso_body"), "{engine}: {err}");
 
-    let mut sim = sim(&model);
+    let mut sim = sim(engine, &model);
     let mut params = PhysicsParams::nominal(&model);
     params.mass_scales.pop();
     let err = sim.set_physics_params(&params).unwrap_err();
@@ -84,6 +100,10 @@ fn bad_config_and_params_name_their_field() {
 #[test]
 fn config_reads_from_toml_with_defaults() {
     let config: SimConfig = toml::from_str("pgs_iterations = 8\nself_collision = true\n").unwrap();
+    assert_eq!(config.engine, Engine::Rapier, "rapier is the default engine");
+    let mujoco: SimConfig = toml::from_str("engine = \"mujoco\"\n").unwrap();
+    assert_eq!(mujoco.engine, Engine::Mujoco);
+    assert!(toml::from_str::<SimConfig>("engine = \"bullet\"\n").is_err());
     assert_eq!(config.pgs_iterations, 8);
     assert!(config.self_collision);
     assert_eq!(config.dt, SimConfig::default().dt);
@@ -95,9 +115,15 @@ fn config_reads_from_toml_with_defaults() {
 
 #[test]
 fn heavier_bodies_and_a_push_change_the_motion() {
+    for engine in engines("heavier_bodies_and_a_push_change_the_motion") {
+        heavier_bodies_and_a_push_change_the_motion_on(engine);
+    }
+}
+
+fn heavier_bodies_and_a_push_change_the_motion_on(engine: Engine) {
     let model = RobotModel::h1();
-    let mut light = sim(&model);
-    let mut heavy = sim(&model);
+    let mut light = sim(engine, &model);
+    let mut heavy = sim(engine, &model);
     let mut params = PhysicsParams::nominal(&model);
     params.mass_scales.iter_mut().for_each(|m| *m = 1.3);
     params.torso_com_offset = DVec3::new(0.1, 0.0, 0.0);
@@ -106,16 +132,16 @@ fn heavier_bodies_and_a_push_change_the_motion() {
         light.step_control(&model.default_q()).unwrap();
         heavy.step_control(&model.default_q()).unwrap();
     }
-    let weight = |s: &RobotSim| s.foot_contact_forces().iter().map(|f| f.z).sum::<f64>();
+    let weight = |s: &dyn Simulator| s.foot_contact_forces().iter().map(|f| f.z).sum::<f64>();
     assert!(
-        weight(&heavy) > 1.15 * weight(&light),
-        "{} vs {}",
-        weight(&heavy),
-        weight(&light)
+        weight(heavy.as_ref()) > 1.15 * weight(light.as_ref()),
+        "{engine}: {} vs {}",
+        weight(heavy.as_ref()),
+        weight(light.as_ref())
     );
 
     let before = light.state().root_twist.linear;
     light.apply_root_push(DVec3::new(1.0, 0.0, 0.0)).unwrap();
     let after = light.state().root_twist.linear;
-    assert!((after - before - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-5);
+    assert!((after - before - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-5, "{engine}");
 }

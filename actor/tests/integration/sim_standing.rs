@@ -1,11 +1,13 @@
 //! The simulated H1 stands on fixed targets at its spawn height, its feet carry its weight, and lying on
 //! the ground is reported as non-foot contact.
 
-use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{PhysicsParams, SimConfig, Simulator};
 use hover_core::kinematics;
 use hover_core::math::{DQuat, DVec3, Pose};
 use hover_core::robot::{RobotModel, Shape};
 use hover_core::state::RobotState;
+
+use crate::sim_support::{build, engines};
 
 /// Fixed-target standing needs stiffer legs than the RL gains (a policy supplies the balance there):
 /// hips and knees ×5, damping ×3. The ankles need far more: their RL stiffness (20 N·m/rad) is a small
@@ -50,9 +52,20 @@ fn spawn_height_puts_the_lowest_foot_point_on_the_ground() {
 
 #[test]
 fn stands_ten_seconds_on_fixed_default_targets() {
-    let model = RobotModel::h1();
-    let config = SimConfig::default();
-    let mut sim = RobotSim::new(&model, &config, &standing_params(&model)).unwrap();
+    for engine in engines("stands_ten_seconds_on_fixed_default_targets") {
+        stands_ten_seconds(build(
+            engine,
+            &RobotModel::h1(),
+            &SimConfig::default(),
+            &standing_params(&RobotModel::h1()),
+        ));
+    }
+}
+
+fn stands_ten_seconds(mut sim: Box<dyn Simulator>) {
+    let model = sim.model().clone();
+    let config = sim.config().clone();
+    let engine = config.engine;
     let start = sim.state().root.translation.z;
     let targets = model.default_q();
     let steps = (10.0 / config.control_dt()).round() as usize;
@@ -68,25 +81,31 @@ fn stands_ten_seconds_on_fixed_default_targets() {
     }
     let weight = model.total_mass() * config.gravity;
     eprintln!(
-        "spawn {start:.4} m, worst height change {worst_height:.4} m, worst tilt {:.3}°, mean foot force {vertical_force:.1} N (weight {weight:.1} N)",
+        "{engine}: spawn {start:.4} m, worst height change {worst_height:.4} m, worst tilt {:.3}°, mean foot force {vertical_force:.1} N (weight {weight:.1} N)",
         worst_tilt.to_degrees()
     );
-    assert!(worst_height < 0.02, "pelvis height moved {worst_height} m");
+    assert!(worst_height < 0.02, "{engine}: pelvis height moved {worst_height} m");
     assert!(
         worst_tilt < 5f64.to_radians(),
-        "pelvis tilted {}°",
+        "{engine}: pelvis tilted {}°",
         worst_tilt.to_degrees()
     );
     assert!(
         (vertical_force - weight).abs() < 0.02 * weight,
-        "the feet carry {vertical_force} N of {weight} N"
+        "{engine}: the feet carry {vertical_force} N of {weight} N"
     );
 }
 
 #[test]
 fn lying_on_the_ground_is_non_foot_contact() {
+    for engine in engines("lying_on_the_ground_is_non_foot_contact") {
+        lying_on_the_ground(engine);
+    }
+}
+
+fn lying_on_the_ground(engine: hover_actor::sim::Engine) {
     let model = RobotModel::h1();
-    let mut sim = RobotSim::new(&model, &SimConfig::default(), &PhysicsParams::nominal(&model)).unwrap();
+    let mut sim = build(engine, &model, &SimConfig::default(), &PhysicsParams::nominal(&model));
     let mut state = RobotState::default_standing(&model);
     // On its back, the pelvis 12 cm above the ground.
     state.root = Pose::new(
@@ -101,12 +120,12 @@ fn lying_on_the_ground_is_non_foot_contact() {
     assert!(sim.non_foot_ground_contact());
     assert!(
         !touching.is_empty() && touching.iter().all(|b| !model.feet.contains(b)),
-        "{touching:?}"
+        "{engine}: {touching:?}"
     );
 }
 
 /// Linear momentum of the robot from the simulator's body twists and the model's centres of mass.
-fn momentum(model: &RobotModel, sim: &RobotSim) -> DVec3 {
+fn momentum(model: &RobotModel, sim: &dyn Simulator) -> DVec3 {
     let poses = sim.body_poses();
     let twists = sim.body_twists();
     model
@@ -122,9 +141,18 @@ fn momentum(model: &RobotModel, sim: &RobotSim) -> DVec3 {
 
 #[test]
 fn foot_forces_equal_the_momentum_change_of_the_robot() {
+    for engine in engines("foot_forces_equal_the_momentum_change_of_the_robot") {
+        foot_forces_equal_the_momentum_change(engine);
+    }
+}
+
+fn foot_forces_equal_the_momentum_change(engine: hover_actor::sim::Engine) {
     let model = RobotModel::h1();
-    let config = SimConfig::default();
-    let mut sim = RobotSim::new(&model, &config, &PhysicsParams::nominal(&model)).unwrap();
+    let config = SimConfig {
+        engine,
+        ..SimConfig::default()
+    };
+    let mut sim = build(engine, &model, &config, &PhysicsParams::nominal(&model));
     // Landing while sliding diagonally, so that friction acts along both horizontal axes.
     let mut state = RobotState::default_standing(&model);
     state.root_twist.linear = DVec3::new(0.7, -0.4, 0.0);
@@ -132,13 +160,13 @@ fn foot_forces_equal_the_momentum_change_of_the_robot() {
     let gravity = DVec3::new(0.0, 0.0, -config.gravity) * model.total_mass();
     let mut worst = 0.0f64;
     for _ in 0..60 {
-        let before = momentum(&model, &sim);
+        let before = momentum(&model, sim.as_ref());
         sim.step();
-        let external = (momentum(&model, &sim) - before) / config.dt - gravity;
+        let external = (momentum(&model, sim.as_ref()) - before) / config.dt - gravity;
         let feet: DVec3 = sim.foot_contact_forces().iter().sum();
         let error = (external - feet).length() / external.length().max(50.0);
         worst = worst.max(error);
-        assert!(error < 0.05, "{external} vs {feet}");
+        assert!(error < 0.05, "{engine}: {external} vs {feet}");
     }
-    eprintln!("worst relative mismatch {worst:.4}");
+    eprintln!("{engine}: worst relative mismatch {worst:.4}");
 }

@@ -1,6 +1,6 @@
 //! State contracts of the simulator: set/get round trips, agreement with core's forward kinematics.
 
-use hover_actor::sim::{PhysicsParams, RobotSim, SimConfig};
+use hover_actor::sim::{Engine, PhysicsParams, SimConfig, Simulator};
 use hover_core::kinematics::{self, Twist};
 use hover_core::math::{quat_from_rpy, DVec3, Pose};
 use hover_core::robot::RobotModel;
@@ -38,14 +38,22 @@ fn random_state(model: &RobotModel, rng: &mut ChaCha8Rng) -> RobotState {
     }
 }
 
-fn sim(model: &RobotModel) -> RobotSim {
-    RobotSim::new(model, &SimConfig::default(), &PhysicsParams::nominal(model)).unwrap()
+use crate::sim_support::{build, engines};
+
+fn sim(engine: Engine, model: &RobotModel) -> Box<dyn Simulator> {
+    build(engine, model, &SimConfig::default(), &PhysicsParams::nominal(model))
 }
 
 #[test]
 fn set_state_then_state_round_trips_to_f32_precision() {
+    for engine in engines("set_state_then_state_round_trips_to_f32_precision") {
+        round_trips(engine);
+    }
+}
+
+fn round_trips(engine: Engine) {
     let model = RobotModel::h1();
-    let mut sim = sim(&model);
+    let mut sim = sim(engine, &model);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for _ in 0..20 {
         let state = random_state(&model, &mut rng);
@@ -79,15 +87,36 @@ fn set_state_then_state_round_trips_to_f32_precision() {
 #[test]
 fn body_poses_and_twists_match_core_kinematics() {
     let model = RobotModel::h1();
-    let mut sim = sim(&model);
+    let mut sim = sim(Engine::Rapier, &model);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for _ in 0..20 {
         let state = random_state(&model, &mut rng);
         sim.set_state(&state).unwrap();
-        let expected = kinematics::body_poses(&model, &state.root, &state.q);
-        let expected_twists = kinematics::body_twists(&model, &expected, state.root_twist, &state.qd);
-        let poses = sim.body_poses();
-        let twists = sim.body_twists();
+        poses_match(&model, &state, &sim.body_poses(), &sim.body_twists());
+    }
+}
+
+/// MuJoCo's poses and twists are the model's kinematics of its state by construction; what must match is
+/// MuJoCo's own forward kinematics of the generated MJCF (its `xpos`, `xquat` and body velocities).
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_body_frames_match_core_kinematics() {
+    let model = RobotModel::h1();
+    let mut sim =
+        hover_actor::sim::MujocoSim::new(&model, &SimConfig::default(), &PhysicsParams::nominal(&model)).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..20 {
+        let state = random_state(&model, &mut rng);
+        sim.set_state(&state).unwrap();
+        let (poses, twists) = sim.mujoco_body_frames();
+        poses_match(&model, &state, &poses, &twists);
+    }
+}
+
+fn poses_match(model: &RobotModel, state: &RobotState, poses: &[Pose], twists: &[Twist]) {
+    {
+        let expected = kinematics::body_poses(model, &state.root, &state.q);
+        let expected_twists = kinematics::body_twists(model, &expected, state.root_twist, &state.qd);
         for (b, body) in model.bodies.iter().enumerate() {
             let position_error = (poses[b].translation - expected[b].translation).length();
             let rotation_error = poses[b].rotation.angle_between(expected[b].rotation);

@@ -1,7 +1,8 @@
 //! World-frame positions, rotations and velocities of the tracked keypoints, for the robot or a reference.
 
 use crate::kinematics;
-use crate::math::{DQuat, DVec3};
+use crate::kinematics::Twist;
+use crate::math::{DQuat, DVec3, Pose};
 use crate::robot::RobotModel;
 use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
@@ -20,10 +21,15 @@ impl KeypointStates {
     pub fn from_state(model: &RobotModel, state: &RobotState) -> KeypointStates {
         let poses = kinematics::body_poses(model, &state.root, &state.q);
         let twists = kinematics::body_twists(model, &poses, state.root_twist, &state.qd);
+        KeypointStates::from_body_frames(model, &poses, &twists)
+    }
+
+    /// From the world poses and twists of every body (indexed like `model.bodies`).
+    pub fn from_body_frames(model: &RobotModel, poses: &[Pose], twists: &[Twist]) -> KeypointStates {
         KeypointStates {
-            positions: kinematics::keypoint_positions(model, &poses),
-            rotations: kinematics::keypoint_rotations(model, &poses),
-            linear_velocities: kinematics::keypoint_velocities(model, &poses, &twists),
+            positions: kinematics::keypoint_positions(model, poses),
+            rotations: kinematics::keypoint_rotations(model, poses),
+            linear_velocities: kinematics::keypoint_velocities(model, poses, twists),
             angular_velocities: model.keypoints.iter().map(|k| twists[k.body].angular).collect(),
         }
     }
