@@ -17,10 +17,11 @@ use super::SimError;
 /// Name of the ground plane's geom.
 pub const GROUND: &str = "ground";
 
-/// The joint limits' constraint: MuJoCo's stiffest stable time constant at dt = 5 ms (2·dt) and a hard
-/// impedance. MuJoCo's default (0.02 s, impedance 0.9–0.95) let a hip roll driven 0.5 rad past its limit
-/// overshoot by 0.17 rad, where rapier's stop holds it within 0.15.
-const LIMIT: &str = r#"solreflimit="0.01 1" solimplimit="0.95 0.99 0.001""#;
+/// The joint limits' constraint: MuJoCo's stiffest stable time constant at dt = 5 ms (2·dt), a hard
+/// impedance, and a 0.02 rad margin so that the constraint acts before the joint reaches its limit.
+/// MuJoCo's defaults (0.02 s, impedance 0.9–0.95, no margin) let a hip roll driven 0.5 rad past its
+/// limit overshoot by 0.17 rad; with these the worst is 0.077 rad (rapier's stop: 0.13).
+const LIMIT: &str = r#"solreflimit="0.01 1" solimplimit="0.95 0.99 0.001" margin="0.02""#;
 
 /// The actuator's damping term. Under the implicit actuators it is `kd + kp·dt`: MuJoCo's
 /// `implicitfast` integrator treats the actuator's velocity derivative implicitly, which makes the

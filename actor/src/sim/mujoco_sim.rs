@@ -27,11 +27,12 @@ struct Nominal {
 /// # Actuation
 /// One `position` actuator per joint with `kp` and `kv = kd + kp·dt` under MuJoCo's `implicitfast`
 /// integrator, which treats the actuator's velocity derivative implicitly: the applied torque is
-/// `kp·(q* − q) − (kd + kp·dt)·q̇⁺`, the law rapier's spring solves, bounded by the effort through the
-/// actuator's force range (MuJoCo drops the derivative of a clamped actuator, so a saturated joint gets
-/// exactly its effort). An impact can carry an unclamped actuator above its effort through `q̇⁺`: such a
-/// step is taken again from the same start with that actuator held at its effort, as rapier's spring
-/// does with the motor row. Torque offsets are generalised forces (`qfrc_applied`) with the actuator's
+/// `kp·(q* − q) − (kd + kp·dt)·q̇⁺`, the law rapier's spring solves. The effort bound is applied to that
+/// law, not to MuJoCo's start-of-step force: a step in which a joint's law came out above its effort is
+/// taken again from the same start with that actuator held at its effort, as rapier's motor row boxes
+/// the same law (MuJoCo's own force range would clamp the start-of-step force and drop the derivative,
+/// a bang-bang drive on the stiff, fast ankles). Under the explicit PD the force range clamps, as
+/// Isaac Lab's explicit actuator does. Torque offsets are generalised forces (`qfrc_applied`) with the actuator's
 /// range shrunk by them.
 ///
 /// Body poses and twists are the model's forward kinematics of the state (MuJoCo's own `xpos` after a
@@ -67,6 +68,7 @@ pub struct MujocoSim {
 impl MujocoSim {
     /// Builds the world with the robot standing in its default pose at its spawn height.
     pub fn new(model: &RobotModel, config: &SimConfig, params: &PhysicsParams) -> Result<MujocoSim, SimError> {
+        route_mujoco_messages();
         config.validate()?;
         params.validate(model)?;
         let xml = mjcf::mjcf(model, config, &PhysicsParams::nominal(model))?;
@@ -176,7 +178,7 @@ impl MujocoSim {
                 mj.actuator_gainprm_mut()[j][0] = gain;
                 mj.actuator_biasprm_mut()[j][..3].copy_from_slice(&bias);
             }
-            mj.actuator_forcerange_mut()[j] = [-bound, bound];
+            mj.actuator_forcerange_mut()[j] = force_range(&config, bound);
         }
         let ctrl = self.data.ctrl_mut();
         ctrl.copy_from_slice(&self.targets);
@@ -224,13 +226,11 @@ impl MujocoSim {
     fn update_torques(&mut self) {
         let qvel = self.data.qvel();
         let force = self.data.actuator_force();
-        for (j, joint) in self.model.joints.iter().enumerate() {
+        for j in 0..self.model.num_joints() {
             let offset = self.torque_offsets[j];
-            let bound = (joint.effort - offset.abs()).max(0.0);
-            // The explicit PD, a held or a clamped actuator apply what MuJoCo computed at the step start.
+            // The explicit PD and a held actuator apply what MuJoCo computed at the step start.
             let explicit = self.config.actuator == Actuator::ExplicitPd;
-            let clamped = force[j].abs() >= bound;
-            let tau = if explicit || self.held[j] != 0.0 || clamped {
+            let tau = if explicit || self.held[j] != 0.0 {
                 force[j]
             } else {
                 let (kp, kd) = (self.stiffness[j], self.damping[j]);
@@ -381,7 +381,7 @@ impl Simulator for MujocoSim {
             .zip(&self.torque_offsets)
         {
             let bound = (joint.effort - offset.abs()).max(0.0);
-            *range = [-bound, bound];
+            *range = force_range(&self.config, bound);
         }
         let applied = self.data.qfrc_applied_mut();
         for (&adr, &offset) in self.dof_adr.iter().zip(&self.torque_offsets) {
@@ -495,6 +495,31 @@ impl Simulator for MujocoSim {
         qvel[2] += dv.z;
         Ok(())
     }
+}
+
+/// The actuator's force range: the bound itself under the explicit PD, none under the implicit actuators
+/// (whose bound [`MujocoSim`] applies to the implicit law by retaking the step).
+fn force_range(config: &SimConfig, bound: f64) -> [f64; 2] {
+    match config.actuator {
+        Actuator::ExplicitPd => [-bound, bound],
+        Actuator::ImplicitSpring | Actuator::ImplicitMotor => [-UNBOUNDED, UNBOUNDED],
+    }
+}
+
+/// A force range no actuator reaches.
+const UNBOUNDED: f64 = 1e12;
+
+/// MuJoCo's warnings and errors go to the process's log (`tracing`, target `mujoco`) instead of stdout
+/// and a `MUJOCO_LOG.TXT` in the working directory, MuJoCo's default.
+fn route_mujoco_messages() {
+    static ROUTED: std::sync::Once = std::sync::Once::new();
+    // SAFETY: `Once` runs this before any simulator of this process exists, and blocks every other
+    // thread that builds one until it is done, so no thread uses MuJoCo meanwhile.
+    ROUTED.call_once(|| unsafe { mujoco_rs::logging::set_log_handler(forward_message) });
+}
+
+fn forward_message(message: &MjLogMessage) {
+    tracing::warn!(target: "mujoco", level = ?message.level(), "{}", message.subject());
 }
 
 fn check_state(state: &RobotState, joints: usize) -> Result<(), SimError> {

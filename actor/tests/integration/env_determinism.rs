@@ -1,11 +1,14 @@
 //! Contract: the same seed and actions give bit-identical outputs whatever the thread count.
 
-use crate::env_support::{random_actions, small_env};
+use hover_actor::sim::Engine;
 
-fn run(threads: usize, seed: u64) -> Vec<Vec<u32>> {
+use crate::env_support::{random_actions, small_env_on};
+use crate::sim_support::engines;
+
+fn run(engine: Engine, threads: usize, seed: u64) -> Vec<Vec<u32>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut env = small_env(6, seed);
+        let mut env = small_env_on(engine, 6, seed);
         let actions = random_actions(40, env.num_envs() * env.num_actions(), 11);
         let mut trace = Vec::new();
         for a in &actions {
@@ -27,15 +30,19 @@ fn run(threads: usize, seed: u64) -> Vec<Vec<u32>> {
 
 #[test]
 fn same_seed_same_outputs_on_one_and_two_threads() {
-    let one = run(1, 5);
-    let two = run(2, 5);
-    assert_eq!(one.len(), two.len());
-    for (step, (a, b)) in one.iter().zip(&two).enumerate() {
-        assert!(a == b, "outputs differ at step {step}");
+    for engine in engines("same_seed_same_outputs_on_one_and_two_threads") {
+        let one = run(engine, 1, 5);
+        let two = run(engine, 2, 5);
+        assert_eq!(one.len(), two.len());
+        for (step, (a, b)) in one.iter().zip(&two).enumerate() {
+            assert!(a == b, "{engine}: outputs differ at step {step}");
+        }
     }
 }
 
 #[test]
 fn different_seeds_give_different_episodes() {
-    assert_ne!(run(2, 5)[0], run(2, 6)[0]);
+    for engine in engines("different_seeds_give_different_episodes") {
+        assert_ne!(run(engine, 2, 5)[0], run(engine, 2, 6)[0], "{engine}");
+    }
 }

@@ -201,11 +201,11 @@ fn limits_hold(engine: Engine, actuator: Actuator, hard_bound: f64, soft_bound: 
         100.0 * fraction
     );
     // MuJoCo's limits are soft constraints (a 10 ms time constant at the stiffest stable setting):
-    // a joint pressed into its stop by its PD sits slightly beyond it for longer than under rapier's
-    // hard stop (measured: 1.5 % of samples beyond 0.02 rad against rapier's 0.4 %).
+    // a joint pressed into its stop sits slightly beyond it for longer than under rapier's hard stop
+    // (measured: 0.72 % of samples beyond 0.02 rad against rapier's 0.26–0.38 %).
     let allowed = match engine {
         Engine::Rapier => 0.005,
-        Engine::Mujoco => 0.02,
+        Engine::Mujoco => 0.01,
     };
     assert!(
         fraction < allowed,

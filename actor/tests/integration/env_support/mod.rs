@@ -9,11 +9,17 @@ use hover_core::robot::RobotModel;
 use rand::{Rng, SeedableRng};
 
 pub fn small_env(num_envs: usize, seed: u64) -> VecEnv {
-    let config = EnvConfig {
+    small_env_on(hover_actor::sim::Engine::Rapier, num_envs, seed)
+}
+
+/// [`small_env`] on `engine`.
+pub fn small_env_on(engine: hover_actor::sim::Engine, num_envs: usize, seed: u64) -> VecEnv {
+    let mut config = EnvConfig {
         num_envs,
         seed,
         ..EnvConfig::default()
     };
+    config.sim.engine = engine;
     VecEnv::new(&RobotModel::h1(), &config, Arc::new(builtin::library())).expect("environment builds")
 }
 
