@@ -129,3 +129,40 @@ fn eval_names_a_missing_checkpoint() {
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("no policy found"));
 }
+
+#[test]
+fn eval_in_another_engine_writes_both_engines_side_by_side() {
+    if !hover_actor::sim::Engine::Mujoco.is_available() {
+        hover_core::skipped_tests::report_skip(
+            "eval_in_another_engine_writes_both_engines_side_by_side",
+            "built without the `mujoco` feature (scripts/test.sh turns it on)",
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_constant_policy(&d.join("student.safetensors"), 0.0);
+    let stdout = hover(
+        &[
+            "eval",
+            "--max-clip-seconds",
+            "0.1",
+            "--modes",
+            "h2o,head",
+            "--engine",
+            "mujoco",
+            "--checkpoint",
+        ],
+        &[&d.join("student.safetensors"), Path::new("--out"), &d.join("eval")],
+    );
+    assert!(
+        stdout.contains("mujoco  h2o") && stdout.contains("rapier  h2o"),
+        "{stdout}"
+    );
+    let table = std::fs::read_to_string(d.join("eval/sim2sim.md")).unwrap();
+    assert!(
+        table.contains("| survival rapier | survival mujoco |") && table.contains("| head |"),
+        "{table}"
+    );
+    assert!(d.join("eval/eval.json").is_file() && d.join("eval/rapier/eval.json").is_file());
+}
