@@ -8,8 +8,8 @@ use hover_core::command::{CommandLayout, CommandMask};
 use hover_core::kinematics;
 use hover_core::math::DVec3;
 use hover_core::motion::MotionLibrary;
+use hover_core::obs::{all_finite, ObsNoise, StudentLayout, TeacherLayout};
 use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
-use hover_core::obs::{ObsNoise, StudentLayout, TeacherLayout};
 use hover_core::randomization::{delayed_targets_age, EpisodeRandomization, EpisodeRandomizer, PushMode};
 use hover_core::reward::NUM_REWARD_TERMS;
 use hover_core::reward::{FeetTracker, FootEvent, FootState, RewardFunction, RewardInput};
@@ -553,13 +553,9 @@ impl Slot {
     fn outputs_finite(&self) -> bool {
         let o = &self.output;
         o.reward.is_finite()
-            && o.teacher
-                .iter()
-                .chain(&o.critic)
-                .chain(&o.student)
-                .chain(&o.reference_action)
-                .chain(&o.final_critic)
-                .all(|v| v.is_finite())
+            && [&o.teacher, &o.critic, &o.student, &o.reference_action, &o.final_critic]
+                .into_iter()
+                .all(|values| all_finite(values))
     }
 
     /// The robot state now (for recording and evaluation).

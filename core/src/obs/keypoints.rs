@@ -66,9 +66,16 @@ impl<'a> KeypointView<'a> {
 
     /// Checks that every array holds `n` keypoints; `what` names the input in the error.
     pub fn check(&self, what: &str, n: usize) -> Result<(), ValidationError> {
-        check_len(&format!("{what}.positions"), n, self.positions.len())?;
-        check_len(&format!("{what}.rotations"), n, self.rotations.len())?;
-        check_len(&format!("{what}.linear_velocities"), n, self.linear_velocities.len())?;
-        check_len(&format!("{what}.angular_velocities"), n, self.angular_velocities.len())
+        let lengths = [
+            ("positions", self.positions.len()),
+            ("rotations", self.rotations.len()),
+            ("linear_velocities", self.linear_velocities.len()),
+            ("angular_velocities", self.angular_velocities.len()),
+        ];
+        // The field's name is formatted only for the error: this runs for every observation written.
+        match lengths.into_iter().find(|&(_, len)| len != n) {
+            Some((field, len)) => check_len(&format!("{what}.{field}"), n, len),
+            None => Ok(()),
+        }
     }
 }

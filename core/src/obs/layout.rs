@@ -78,6 +78,10 @@ impl ObsLayout {
 
     /// Errors on the first non-finite entry of `values`, naming its slice; non-finite inputs show up here.
     pub fn check_finite(&self, values: &[f32]) -> Result<(), ValidationError> {
+        // A fold without an early exit vectorises; the position is looked for only on failure.
+        if all_finite(values) {
+            return Ok(());
+        }
         let Some(i) = values.iter().position(|v| !v.is_finite()) else {
             return Ok(());
         };
@@ -100,4 +104,10 @@ impl ObsLayout {
         let _ = writeln!(out, "| total | | {} |", self.len());
         out
     }
+}
+
+/// Whether every value is finite, without an early exit (so that it vectorises: every observation
+/// written is checked).
+pub fn all_finite(values: &[f32]) -> bool {
+    values.iter().fold(true, |finite, v| finite & v.is_finite())
 }

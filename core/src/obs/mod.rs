@@ -11,7 +11,7 @@ mod write;
 
 pub use history::ProprioHistory;
 pub use keypoints::{KeypointStates, KeypointView};
-pub use layout::{ObsLayout, Slice};
+pub use layout::{all_finite, ObsLayout, Slice};
 pub use noise::ObsNoise;
 pub use student::{projected_gravity, StudentInput, StudentLayout, HISTORY_LENGTH};
 pub use teacher::{PrivilegedInput, TeacherInput, TeacherLayout};

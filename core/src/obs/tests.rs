@@ -323,3 +323,17 @@ fn non_finite_inputs_are_errors_naming_the_slice() {
     let err = student.write_proprioception(&state, &mut [0.0; 44]).unwrap_err();
     assert!(err.to_string().contains("joint_velocities[3]"), "{err}");
 }
+
+#[test]
+fn all_finite_finds_a_nan_or_an_infinity_anywhere() {
+    let mut values = vec![1.0f32; 37];
+    assert!(super::all_finite(&values));
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        for at in [0, 17, 36] {
+            values[at] = bad;
+            assert!(!super::all_finite(&values), "{bad} at {at}");
+            values[at] = 1.0;
+        }
+    }
+    assert!(super::all_finite(&[]));
+}
