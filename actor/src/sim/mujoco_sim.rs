@@ -32,8 +32,8 @@ struct Nominal {
 /// taken again from the same start with that actuator held at its effort, as rapier's motor row boxes
 /// the same law (MuJoCo's own force range would clamp the start-of-step force and drop the derivative,
 /// a bang-bang drive on the stiff, fast ankles). Under the explicit PD the force range clamps, as
-/// Isaac Lab's explicit actuator does. Torque offsets are generalised forces (`qfrc_applied`) with the actuator's
-/// range shrunk by them.
+/// Isaac Lab's explicit actuator does. Torque offsets are generalised forces (`qfrc_applied`), and the
+/// actuator's bound shrinks to `effort − |offset|`.
 ///
 /// Body poses and twists are the model's forward kinematics of the state (MuJoCo's own `xpos` after a
 /// step are those of the step's start).
