@@ -14,6 +14,7 @@ mod contacts;
 mod convert;
 mod engine;
 mod error;
+mod inputs;
 pub mod mjcf;
 #[cfg(feature = "mujoco")]
 mod mujoco_sim;

@@ -8,7 +8,7 @@ use mujoco_rs::prelude::*;
 
 use super::config::{Actuator, PhysicsParams, SimConfig};
 use super::engine::{Engine, Simulator};
-use super::{mjcf, SimError};
+use super::{inputs, mjcf, SimError};
 
 /// Free joint: 7 position coordinates (translation, quaternion w-first), 6 velocity coordinates (linear
 /// in the world frame, angular in the body frame).
@@ -299,14 +299,14 @@ impl Simulator for MujocoSim {
     }
 
     fn reset(&mut self, state: &RobotState) -> Result<(), SimError> {
-        check_state(state, self.model.num_joints())?;
+        inputs::check_state(state, self.model.num_joints())?;
         self.data.reset();
         self.write_ctrl();
         self.set_state(state)
     }
 
     fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
-        check_state(state, self.model.num_joints())?;
+        inputs::check_state(state, self.model.num_joints())?;
         let rotation = state.root.rotation.normalize();
         let t = state.root.translation;
         let qpos = self.data.qpos_mut();
@@ -349,28 +349,13 @@ impl Simulator for MujocoSim {
     }
 
     fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        check_len("targets", targets, self.model.num_joints())?;
-        if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite { what: "targets", index });
-        }
-        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
-            *target = requested.clamp(joint.lower, joint.upper);
-        }
+        inputs::set_targets(&self.model, targets, &mut self.targets)?;
         self.data.ctrl_mut().copy_from_slice(&self.targets);
         Ok(())
     }
 
     fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
-        check_len("torque offsets", offsets, self.model.num_joints())?;
-        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite {
-                what: "torque offsets",
-                index,
-            });
-        }
-        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
-            *offset = requested.clamp(-joint.effort, joint.effort);
-        }
+        inputs::set_torque_offsets(&self.model, offsets, &mut self.torque_offsets)?;
         // Only the ranges and the applied forces change (torque noise sets them every physics step).
         // SAFETY: only values change; every size, index and address table of the model stays as built.
         let mj = unsafe { self.data.model_mut() };
@@ -476,9 +461,7 @@ impl Simulator for MujocoSim {
     }
 
     fn set_root_horizontal_velocity(&mut self, v: DVec3) -> Result<(), SimError> {
-        if !v.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
+        inputs::check_push(v)?;
         let qvel = self.data.qvel_mut();
         qvel[0] = v.x;
         qvel[1] = v.y;
@@ -486,9 +469,7 @@ impl Simulator for MujocoSim {
     }
 
     fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
-        if !dv.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
+        inputs::check_push(dv)?;
         let qvel = self.data.qvel_mut();
         qvel[0] += dv.x;
         qvel[1] += dv.y;
@@ -520,31 +501,4 @@ fn route_mujoco_messages() {
 
 fn forward_message(message: &MjLogMessage) {
     tracing::warn!(target: "mujoco", level = ?message.level(), "{}", message.subject());
-}
-
-fn check_state(state: &RobotState, joints: usize) -> Result<(), SimError> {
-    check_len("state.q", &state.q, joints)?;
-    check_len("state.qd", &state.qd, joints)?;
-    if !state.is_finite() {
-        return Err(SimError::NotFinite {
-            what: "state",
-            index: 0,
-        });
-    }
-    if state.root.rotation.length() < 1e-6 {
-        return Err(SimError::ZeroRotation);
-    }
-    Ok(())
-}
-
-fn check_len(what: &'static str, values: &[f64], expected: usize) -> Result<(), SimError> {
-    if values.len() == expected {
-        Ok(())
-    } else {
-        Err(SimError::Length {
-            what,
-            expected,
-            got: values.len(),
-        })
-    }
 }

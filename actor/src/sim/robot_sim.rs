@@ -10,7 +10,7 @@ use rapier3d::prelude::*;
 use super::build::{self, BuiltWorld};
 use super::config::{Actuator, LimitRows, PhysicsParams, SimConfig};
 use super::engine::{Engine, Simulator};
-use super::{contacts, convert, SimError};
+use super::{contacts, convert, inputs, SimError};
 
 /// Index of the revolute degree of freedom in a multibody joint's spatial coordinates (rapier's AngX).
 const REVOLUTE_COORD: usize = 3;
@@ -371,18 +371,7 @@ impl Simulator for RobotSim {
     }
 
     fn set_state(&mut self, state: &RobotState) -> Result<(), SimError> {
-        let n = self.model.num_joints();
-        check_len("state.q", &state.q, n)?;
-        check_len("state.qd", &state.qd, n)?;
-        if !state.is_finite() {
-            return Err(SimError::NotFinite {
-                what: "state",
-                index: first_non_finite(state),
-            });
-        }
-        if state.root.rotation.length() < 1e-6 {
-            return Err(SimError::ZeroRotation);
-        }
+        inputs::check_state(state, self.model.num_joints())?;
         let root = Pose::new(state.root.translation, state.root.rotation.normalize());
         self.world.bodies[self.bodies[0]].set_position(convert::pose(&root), false);
         let mb = multibody_in(&mut self.world.multibody_joints, self.multibody);
@@ -441,28 +430,13 @@ impl Simulator for RobotSim {
     }
 
     fn set_joint_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        check_len("targets", targets, self.model.num_joints())?;
-        if let Some(index) = targets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite { what: "targets", index });
-        }
-        for ((target, &requested), joint) in self.targets.iter_mut().zip(targets).zip(&self.model.joints) {
-            *target = requested.clamp(joint.lower, joint.upper);
-        }
+        inputs::set_targets(&self.model, targets, &mut self.targets)?;
         self.update_motors();
         Ok(())
     }
 
     fn set_joint_torque_offsets(&mut self, offsets: &[f64]) -> Result<(), SimError> {
-        check_len("torque offsets", offsets, self.model.num_joints())?;
-        if let Some(index) = offsets.iter().position(|t| !t.is_finite()) {
-            return Err(SimError::NotFinite {
-                what: "torque offsets",
-                index,
-            });
-        }
-        for ((offset, &requested), joint) in self.torque_offsets.iter_mut().zip(offsets).zip(&self.model.joints) {
-            *offset = requested.clamp(-joint.effort, joint.effort);
-        }
+        inputs::set_torque_offsets(&self.model, offsets, &mut self.torque_offsets)?;
         if self.torque_offsets.iter().all(|&t| t == 0.0) {
             for &handle in &self.bodies {
                 self.world.bodies[handle].reset_torques(false);
@@ -563,9 +537,7 @@ impl Simulator for RobotSim {
     }
 
     fn set_root_horizontal_velocity(&mut self, v: DVec3) -> Result<(), SimError> {
-        if !v.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
+        inputs::check_push(v)?;
         let mb = self.multibody_mut();
         let mut velocity = mb.generalized_velocity_mut();
         velocity[0] = v.x as Real;
@@ -574,9 +546,7 @@ impl Simulator for RobotSim {
     }
 
     fn apply_root_push(&mut self, dv: DVec3) -> Result<(), SimError> {
-        if !dv.is_finite() {
-            return Err(SimError::NotFinite { what: "push", index: 0 });
-        }
+        inputs::check_push(dv)?;
         let mb = self.multibody_mut();
         let mut v = mb.generalized_velocity_mut();
         for (k, d) in dv.to_array().into_iter().enumerate() {
@@ -590,32 +560,4 @@ fn multibody_in(joints: &mut MultibodyJointSet, index: MultibodyIndex) -> &mut M
     joints
         .get_multibody_mut(index)
         .expect("the robot's multibody lives as long as its world")
-}
-
-fn check_len(what: &'static str, values: &[f64], expected: usize) -> Result<(), SimError> {
-    if values.len() == expected {
-        Ok(())
-    } else {
-        Err(SimError::Length {
-            what,
-            expected,
-            got: values.len(),
-        })
-    }
-}
-
-fn first_non_finite(state: &RobotState) -> usize {
-    let root = [
-        state.root.translation.to_array(),
-        state.root_twist.linear.to_array(),
-        state.root_twist.angular.to_array(),
-    ];
-    let rot = state.root.rotation.to_array();
-    root.iter()
-        .flatten()
-        .chain(rot.iter())
-        .chain(&state.q)
-        .chain(&state.qd)
-        .position(|v| !v.is_finite())
-        .unwrap_or(0)
 }
