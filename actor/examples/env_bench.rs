@@ -3,19 +3,38 @@
 //! `cargo run --release -p hover-actor --example env_bench -- [num_envs] [policy_steps] [rounds] [engine]`
 //! (engine `rapier`, the default, or `mujoco` with `--features mujoco`).
 //!
-//! The environment's work beyond physics (reference sampling, kinematics, observations, rewards,
-//! terminations, resets) is the overhead printed at the end; the target is at most 15 %.
+//! The environment is timed as each training phase runs it, writing that phase's observations: the
+//! oracle's PPO (teacher and critic) and the student's DAgger (teacher, student, reference action). Its
+//! work beyond physics (reference sampling, kinematics, observations, rewards, terminations, resets) is
+//! the overhead printed per phase; the target is at most 5 %.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use hover_actor::env::{EnvConfig, VecEnv};
+use hover_actor::env::{EnvConfig, ObservationSet, VecEnv};
 use hover_actor::sim::{simulator, Engine, PhysicsParams, SimConfig};
 use hover_core::motion::builtin;
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
+
+/// The observations each training phase asks the environment for (`train::phase`).
+fn phases() -> [(&'static str, ObservationSet); 2] {
+    let set = |teacher, critic, student, reference_action| ObservationSet {
+        teacher,
+        critic,
+        student,
+        reference_action,
+    };
+    [
+        ("oracle PPO (teacher, critic)", set(true, true, false, false)),
+        (
+            "student DAgger (teacher, student, reference action)",
+            set(true, false, true, true),
+        ),
+    ]
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -49,21 +68,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
 
-    // Rounds alternate between the two so that both see the same machine load; the fastest round of
-    // each is reported (interference only ever slows a round down).
+    // Rounds alternate between the environments and the raw worlds so that all see the same machine
+    // load; the fastest round of each is reported (interference only ever slows a round down).
     let rounds: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5);
-    let mut env = VecEnv::new(&model, &config, library)?;
+    let mut envs = phases()
+        .into_iter()
+        .map(|(name, observations)| {
+            let config = EnvConfig {
+                observations,
+                ..config.clone()
+            };
+            Ok((name, VecEnv::new(&model, &config, library.clone())?, f64::INFINITY, 0))
+        })
+        .collect::<Result<Vec<_>, Box<dyn std::error::Error>>>()?;
     let mut worlds = (0..num_envs)
         .map(|_| simulator(&model, &config.sim, &PhysicsParams::nominal(&model)))
         .collect::<Result<Vec<_>, _>>()?;
     let standing = RobotState::default_standing(&model);
-    let (mut env_seconds, mut raw_seconds, mut episodes) = (f64::INFINITY, f64::INFINITY, 0);
+    let mut raw_seconds = f64::INFINITY;
     for _ in 0..rounds {
-        let start = Instant::now();
-        for a in &actions {
-            episodes += env.step(a)?.finished.len();
+        for (_, env, env_seconds, episodes) in &mut envs {
+            let start = Instant::now();
+            for a in &actions {
+                *episodes += env.step(a)?.finished.len();
+            }
+            *env_seconds = env_seconds.min(start.elapsed().as_secs_f64());
         }
-        env_seconds = env_seconds.min(start.elapsed().as_secs_f64());
 
         let start = Instant::now();
         for (step, a) in actions.iter().enumerate() {
@@ -86,25 +116,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         raw_seconds = raw_seconds.min(start.elapsed().as_secs_f64());
     }
-    let env_physics_rate = (num_envs * policy_steps * decimation) as f64 / env_seconds;
-    let raw_physics_rate = (num_envs * policy_steps * decimation) as f64 / raw_seconds;
-
-    println!(
-        "environment: {:.0} env steps/s ({:.0} physics steps/s), {episodes} episodes ended",
-        env_physics_rate / decimation as f64,
-        env_physics_rate
-    );
-    println!("raw physics: {:.0} physics steps/s", raw_physics_rate);
-    let timing = env.timing();
-    println!(
-        "inside the environment, same worlds: step time / physics time = {:.3} (overhead {:.1} %)",
-        timing.total.as_secs_f64() / timing.physics.as_secs_f64(),
-        (timing.total.as_secs_f64() / timing.physics.as_secs_f64() - 1.0) * 100.0
-    );
-    println!(
-        "wall clock, environment / separate standing worlds: {:.3} (overhead {:.1} %)",
-        env_seconds / raw_seconds,
-        (env_seconds / raw_seconds - 1.0) * 100.0
-    );
+    let physics_steps = (num_envs * policy_steps * decimation) as f64;
+    println!("raw physics: {:.0} physics steps/s", physics_steps / raw_seconds);
+    for (name, env, env_seconds, episodes) in &envs {
+        println!("{name}:");
+        println!(
+            "  environment: {:.0} env steps/s ({:.0} physics steps/s), {episodes} episodes ended",
+            physics_steps / decimation as f64 / env_seconds,
+            physics_steps / env_seconds
+        );
+        let timing = env.timing();
+        let inside = timing.physics.as_secs_f64() / timing.total.as_secs_f64();
+        println!(
+            "  inside the environment, same worlds: physics time / step time = {inside:.3} (overhead {:.1} %)",
+            (1.0 / inside - 1.0) * 100.0
+        );
+        println!(
+            "  wall clock, separate standing worlds / environment: {:.3}",
+            raw_seconds / env_seconds
+        );
+    }
     Ok(())
 }

@@ -14,8 +14,15 @@ pub struct Twist {
 /// World pose of every body (indexed like `model.bodies`) for the root pose `root` and joint angles `q`
 /// (in `model.joints` order).
 pub fn body_poses(model: &RobotModel, root: &Pose, q: &[f64]) -> Vec<Pose> {
+    let mut poses = Vec::with_capacity(model.bodies.len());
+    body_poses_into(model, root, q, &mut poses);
+    poses
+}
+
+/// [`body_poses`] into `poses`, reusing its allocation (the per-step path).
+pub fn body_poses_into(model: &RobotModel, root: &Pose, q: &[f64], poses: &mut Vec<Pose>) {
     assert_eq!(q.len(), model.num_joints(), "joint vector length");
-    let mut poses: Vec<Pose> = Vec::with_capacity(model.bodies.len());
+    poses.clear();
     for body in &model.bodies {
         let pose = match body.parent {
             None => *root,
@@ -30,7 +37,6 @@ pub fn body_poses(model: &RobotModel, root: &Pose, q: &[f64]) -> Vec<Pose> {
         };
         poses.push(pose);
     }
-    poses
 }
 
 /// World positions of the keypoints (in `model.keypoints` order) from body poses.
@@ -49,8 +55,15 @@ pub fn keypoint_rotations(model: &RobotModel, poses: &[Pose]) -> Vec<DQuat> {
 
 /// World twist of every body's frame origin, from the root twist and joint velocities `qd`.
 pub fn body_twists(model: &RobotModel, poses: &[Pose], root: Twist, qd: &[f64]) -> Vec<Twist> {
+    let mut twists = Vec::with_capacity(model.bodies.len());
+    body_twists_into(model, poses, root, qd, &mut twists);
+    twists
+}
+
+/// [`body_twists`] into `twists`, reusing its allocation (the per-step path).
+pub fn body_twists_into(model: &RobotModel, poses: &[Pose], root: Twist, qd: &[f64], twists: &mut Vec<Twist>) {
     assert_eq!(qd.len(), model.num_joints(), "joint velocity length");
-    let mut twists: Vec<Twist> = Vec::with_capacity(model.bodies.len());
+    twists.clear();
     for (i, body) in model.bodies.iter().enumerate() {
         let twist = match body.parent {
             None => root,
@@ -68,7 +81,6 @@ pub fn body_twists(model: &RobotModel, poses: &[Pose], root: Twist, qd: &[f64]) 
         };
         twists.push(twist);
     }
-    twists
 }
 
 /// World linear velocities of the keypoints.

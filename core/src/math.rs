@@ -74,6 +74,18 @@ pub fn rpy_from_quat(q: DQuat) -> (f64, f64, f64) {
     (roll, pitch, yaw)
 }
 
+/// Spherical interpolation from `a` to `b` (unit quaternions), by the normalised linear one where they
+/// are less than 0.063 rad apart (there the two differ by under 1e-6 rad): neighbouring frames of a clip
+/// nearly always are, and the exact form costs an arccosine and three sines per rotation.
+pub fn slerp_near(a: DQuat, b: DQuat, t: f64) -> DQuat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    if a.dot(b) > 0.9995 {
+        (a + (b - a) * t).normalize()
+    } else {
+        a.slerp(b, t)
+    }
+}
+
 /// Yaw of a rotation: the heading of its forward (x) axis projected on the ground.
 pub fn yaw(q: DQuat) -> f64 {
     let forward = q * DVec3::X;
@@ -103,9 +115,16 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// The rotation's first two matrix columns (6 numbers), the continuous "tan-norm" representation used in
 /// HOVER's observations.
 pub fn tan_norm(q: DQuat) -> [f64; 6] {
-    let tangent = q * DVec3::X;
-    let normal = q * DVec3::Z;
-    [tangent.x, tangent.y, tangent.z, normal.x, normal.y, normal.z]
+    // `q * X` and `q * Z` written out: the observations take it for every keypoint three times a step.
+    let DQuat { x, y, z, w } = q;
+    [
+        w * w + x * x - y * y - z * z,
+        2.0 * (x * y + w * z),
+        2.0 * (x * z - w * y),
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        w * w - x * x - y * y + z * z,
+    ]
 }
 
 /// Angular velocity that takes `from` to `to` in `dt` seconds (world frame).
@@ -141,6 +160,31 @@ mod tests {
         let q = quat_from_rpy(FRAC_PI_2, 0.0, FRAC_PI_2);
         assert!((q * DVec3::Y - DVec3::Z).length() < 1e-12);
         assert!((q * DVec3::X - DVec3::Y).length() < 1e-12);
+    }
+
+    #[test]
+    fn tan_norm_is_the_rotated_x_and_z_axes() {
+        for &(r, p, y) in &[(0.1, -0.4, 2.5), (0.0, 0.0, 0.0), (-1.2, 1.1, -3.0), (3.0, 1.5, 0.7)] {
+            let q = quat_from_rpy(r, p, y);
+            let [tx, ty, tz, nx, ny, nz] = tan_norm(q);
+            assert!((DVec3::new(tx, ty, tz) - q * DVec3::X).length() < 1e-14);
+            assert!((DVec3::new(nx, ny, nz) - q * DVec3::Z).length() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn slerp_near_follows_slerp() {
+        let a = quat_from_rpy(0.3, -0.2, 1.0);
+        for angle in [0.0, 1e-9, 0.01, 0.06, 0.07, 0.5, 2.0, 3.1] {
+            let b = a * DQuat::from_axis_angle(DVec3::new(1.0, 2.0, -0.5).normalize(), angle);
+            for t in [0.0, 0.25, 0.5, 0.9, 1.0] {
+                let (near, exact) = (slerp_near(a, b, t), a.slerp(b, t));
+                assert!(near.angle_between(exact) < 1e-6, "{angle} rad at {t}");
+                assert!((near.length() - 1.0).abs() < 1e-12);
+            }
+            // The far side of the double cover takes the same (short) way.
+            assert!(slerp_near(a, -b, 0.5).angle_between(a.slerp(b, 0.5)) < 1e-6);
+        }
     }
 
     #[test]

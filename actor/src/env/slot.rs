@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use hover_core::command::{CommandLayout, CommandMask};
 use hover_core::kinematics;
-use hover_core::math::DVec3;
+use hover_core::kinematics::Twist;
+use hover_core::math::{DVec3, Pose};
 use hover_core::motion::MotionLibrary;
 use hover_core::obs::{all_finite, ObsNoise, StudentLayout, TeacherLayout};
 use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
@@ -123,13 +124,17 @@ pub(crate) struct Slot {
     foot_states: Vec<FootState>,
     foot_events: Vec<FootEvent>,
     body_forces: Vec<DVec3>,
+    /// The world frames of every body for the state, by the model's kinematics (kept for their allocations).
+    body_poses: Vec<Pose>,
+    body_twists: Vec<Twist>,
     /// The randomisation curriculum's strength for the episodes this environment starts.
     randomization_strength: f64,
     pub output: SlotOutput,
     pub timing: SlotTiming,
 }
 
-/// Time this environment spent stepping, in all and inside the physics engine.
+/// Time this environment spent stepping, in all and inside the physics engine (its steps, and the
+/// parameters and state it is given when an episode starts).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SlotTiming {
     pub total: Duration,
@@ -184,12 +189,15 @@ impl Slot {
             foot_states: Vec::with_capacity(model.feet.len()),
             foot_events: vec![FootEvent::default(); model.feet.len()],
             body_forces: vec![DVec3::ZERO; model.bodies.len()],
+            body_poses: Vec::with_capacity(model.bodies.len()),
+            body_twists: Vec::with_capacity(model.bodies.len()),
             randomization_strength: shared.initial_randomization_strength,
             output: SlotOutput::new(shared),
             timing: SlotTiming::default(),
         };
         slot.reset(shared)?;
         slot.write_observations(shared)?;
+        slot.timing = SlotTiming::default();
         Ok(slot)
     }
 
@@ -235,15 +243,17 @@ impl Slot {
             stiffness_scales: randomization.kp_scales.clone(),
             damping_scales: randomization.kd_scales.clone(),
         };
-        self.sim.set_physics_params(&params)?;
-        self.torque_noise.fill(0.0);
-        self.sim.set_joint_torque_offsets(&self.torque_noise)?;
         shared.library.clips()[clip].sample_into(start_time, &mut self.reference);
         self.state = self.reference.robot_state();
+        self.torque_noise.fill(0.0);
+        let engine_started = Instant::now();
+        self.sim.set_physics_params(&params)?;
+        self.sim.set_joint_torque_offsets(&self.torque_noise)?;
         // Setting the state keeps the world (and its contact cache) instead of rebuilding it: a rebuild per
         // episode costs more than the environment's whole per-step work, and the run stays deterministic.
         self.sim.set_state(&self.state)?;
-        self.state = self.sim.state();
+        self.sim.read_state(&mut self.state);
+        self.timing.physics += engine_started.elapsed();
         self.keypoints = KeypointStates::from_state(model, &self.state);
         let mask = mask.unwrap_or_else(|| shared.masks.sample(&mut self.rng));
         let noise = &randomization.observation_noise;
@@ -383,7 +393,7 @@ impl Slot {
         }
 
         self.previous_qd.copy_from_slice(&self.state.qd);
-        self.state = self.sim.state();
+        self.sim.read_state(&mut self.state);
         if !self.state.is_finite() {
             return Err(EnvError::NonFinite(format!(
                 "robot state of environment {}",
@@ -392,9 +402,10 @@ impl Slot {
         }
         // The body frames of the state, by the model's kinematics: the keypoints' and the feet's (what
         // the engine's own body frames agree with to 1 mm, tested per engine), computed once.
-        let poses = kinematics::body_poses(model, &self.state.root, &self.state.q);
-        let twists = kinematics::body_twists(model, &poses, self.state.root_twist, &self.state.qd);
-        self.keypoints = KeypointStates::from_body_frames(model, &poses, &twists);
+        let (poses, twists) = (&mut self.body_poses, &mut self.body_twists);
+        kinematics::body_poses_into(model, &self.state.root, &self.state.q, poses);
+        kinematics::body_twists_into(model, poses, self.state.root_twist, &self.state.qd, twists);
+        self.keypoints.set_from_body_frames(model, poses, twists);
         let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
         let motion_ended = motion_time > clip.duration() && !clip.looping;

@@ -100,7 +100,19 @@ pub trait Simulator: Send {
     fn set_state(&mut self, state: &RobotState) -> Result<(), SimError>;
 
     /// The generalised state.
-    fn state(&self) -> RobotState;
+    fn state(&self) -> RobotState {
+        let mut state = RobotState {
+            root: Pose::IDENTITY,
+            root_twist: Twist::default(),
+            q: Vec::new(),
+            qd: Vec::new(),
+        };
+        self.read_state(&mut state);
+        state
+    }
+
+    /// [`state`](Self::state) into `state`, reusing its joint vectors (the per-step path).
+    fn read_state(&self, state: &mut RobotState);
 
     /// Joint angles in model order.
     fn joint_positions(&self) -> Vec<f64>;

@@ -327,20 +327,20 @@ impl Simulator for MujocoSim {
         Ok(())
     }
 
-    fn state(&self) -> RobotState {
+    fn read_state(&self, state: &mut RobotState) {
         let qpos = self.data.qpos();
         let qvel = self.data.qvel();
         let rotation = self.root_rotation();
         let local_omega = DVec3::new(qvel[3], qvel[4], qvel[5]);
-        RobotState {
-            root: Pose::new(DVec3::new(qpos[0], qpos[1], qpos[2]), rotation),
-            root_twist: Twist {
-                linear: DVec3::new(qvel[0], qvel[1], qvel[2]),
-                angular: rotation * local_omega,
-            },
-            q: self.joint_positions(),
-            qd: self.dof_adr.iter().map(|&adr| qvel[adr]).collect(),
-        }
+        state.root = Pose::new(DVec3::new(qpos[0], qpos[1], qpos[2]), rotation);
+        state.root_twist = Twist {
+            linear: DVec3::new(qvel[0], qvel[1], qvel[2]),
+            angular: rotation * local_omega,
+        };
+        state.q.clear();
+        state.q.extend(self.qpos_adr.iter().map(|&adr| qpos[adr]));
+        state.qd.clear();
+        state.qd.extend(self.dof_adr.iter().map(|&adr| qvel[adr]));
     }
 
     fn joint_positions(&self) -> Vec<f64> {

@@ -405,22 +405,22 @@ impl Simulator for RobotSim {
         Ok(())
     }
 
-    fn state(&self) -> RobotState {
+    fn read_state(&self, state: &mut RobotState) {
         let mb = self.multibody();
         let root = self.body_pose(0);
         let v = mb.generalized_velocity();
         let com_velocity = DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
         let omega = DVec3::new(v[3] as f64, v[4] as f64, v[5] as f64);
         let root_com = convert::dvec3(self.world.bodies[self.bodies[0]].mass_properties().world_com);
-        RobotState {
-            root,
-            root_twist: Twist {
-                linear: com_velocity + omega.cross(root.translation - root_com),
-                angular: omega,
-            },
-            q: self.joint_positions(),
-            qd: self.dofs.iter().map(|&d| v[d] as f64).collect(),
-        }
+        state.root = root;
+        state.root_twist = Twist {
+            linear: com_velocity + omega.cross(root.translation - root_com),
+            angular: omega,
+        };
+        state.q.resize(self.model.num_joints(), 0.0);
+        self.read_joint_positions(&mut state.q);
+        state.qd.clear();
+        state.qd.extend(self.dofs.iter().map(|&d| v[d] as f64));
     }
 
     fn joint_positions(&self) -> Vec<f64> {

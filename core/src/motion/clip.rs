@@ -4,7 +4,7 @@
 
 use super::MotionError;
 use crate::kinematics::{self, Twist};
-use crate::math::{angular_velocity_between, DQuat, DVec3, Pose};
+use crate::math::{angular_velocity_between, slerp_near, DQuat, DVec3, Pose};
 use crate::robot::RobotModel;
 use crate::state::MotionFrame;
 
@@ -234,7 +234,7 @@ impl MotionClip {
         let f = &self.frames;
         out.root = Pose::new(
             f.root_positions[i0].lerp(f.root_positions[i1], a),
-            f.root_rotations[i0].slerp(f.root_rotations[i1], a),
+            slerp_near(f.root_rotations[i0], f.root_rotations[i1], a),
         );
         out.root_twist = Twist {
             linear: self.root_linear_velocities[i0].lerp(self.root_linear_velocities[i1], a),
@@ -256,7 +256,7 @@ impl MotionClip {
             self.keypoint_rotations[r0.clone()]
                 .iter()
                 .zip(&self.keypoint_rotations[r1.clone()])
-                .map(|(x, y)| x.slerp(*y, a)),
+                .map(|(x, y)| slerp_near(*x, *y, a)),
         );
     }
 }

@@ -26,11 +26,24 @@ impl KeypointStates {
 
     /// From the world poses and twists of every body (indexed like `model.bodies`).
     pub fn from_body_frames(model: &RobotModel, poses: &[Pose], twists: &[Twist]) -> KeypointStates {
-        KeypointStates {
-            positions: kinematics::keypoint_positions(model, poses),
-            rotations: kinematics::keypoint_rotations(model, poses),
-            linear_velocities: kinematics::keypoint_velocities(model, poses, twists),
-            angular_velocities: model.keypoints.iter().map(|k| twists[k.body].angular).collect(),
+        let mut states = KeypointStates::default();
+        states.set_from_body_frames(model, poses, twists);
+        states
+    }
+
+    /// [`from_body_frames`](Self::from_body_frames) in place, reusing the allocations (the per-step path).
+    pub fn set_from_body_frames(&mut self, model: &RobotModel, poses: &[Pose], twists: &[Twist]) {
+        self.positions.clear();
+        self.rotations.clear();
+        self.linear_velocities.clear();
+        self.angular_velocities.clear();
+        for k in &model.keypoints {
+            let (pose, twist) = (poses[k.body], twists[k.body]);
+            let arm = pose.rotation * k.offset;
+            self.positions.push(pose.translation + arm);
+            self.rotations.push(pose.rotation);
+            self.linear_velocities.push(twist.linear + twist.angular.cross(arm));
+            self.angular_velocities.push(twist.angular);
         }
     }
 

@@ -31,7 +31,7 @@
 //! | root_height          | 1      | root z                                                   |
 //! | root_linear_velocity | 3      | root linear velocity in the root frame                   |
 
-use crate::math::{heading_inverse, heading_rotation, DQuat, DVec3, Pose};
+use crate::math::{heading_inverse, heading_rotation, DMat3, DQuat, DVec3, Pose};
 use crate::randomization::EpisodeRandomization;
 use crate::robot::RobotModel;
 use crate::validation::{check_len, ValidationError};
@@ -128,6 +128,13 @@ impl TeacherLayout {
 
     /// Writes the teacher observation (length `self.teacher.len()`, 913 for the H1).
     pub fn write_teacher(&self, input: &TeacherInput, out: &mut [f32]) -> Result<(), ValidationError> {
+        self.fill_teacher(input, out)?;
+        self.teacher.check_finite(out)
+    }
+
+    /// [`write_teacher`](Self::write_teacher) without the finiteness check (the critic checks its whole
+    /// observation once).
+    fn fill_teacher(&self, input: &TeacherInput, out: &mut [f32]) -> Result<(), ValidationError> {
         check_len("teacher output", self.teacher.len(), out.len())?;
         let n = self.num_keypoints;
         input.robot.check("robot", n)?;
@@ -136,43 +143,45 @@ impl TeacherLayout {
 
         let root = input.robot_root;
         let inv = heading_inverse(root.rotation);
+        // Vectors turn by the matrix: a third of the arithmetic of a quaternion rotation, some 200 a step.
+        let inv_matrix = DMat3::from_quat(inv);
         let heading = heading_rotation(root.rotation);
         let robot = &input.robot;
         let reference = &input.reference;
         let mut c = Cursor::new(out);
         for p in &robot.positions[1..] {
-            c.vec3(inv * (*p - root.translation));
+            c.vec3(inv_matrix * (*p - root.translation));
         }
         for q in robot.rotations {
             c.tan_norm(inv * *q);
         }
         for v in robot.linear_velocities {
-            c.vec3(inv * *v);
+            c.vec3(inv_matrix * *v);
         }
         for w in robot.angular_velocities {
-            c.vec3(inv * *w);
+            c.vec3(inv_matrix * *w);
         }
         for (r, p) in reference.positions.iter().zip(robot.positions) {
-            c.vec3(inv * (*r - *p));
+            c.vec3(inv_matrix * (*r - *p));
         }
         for (r, q) in reference.rotations.iter().zip(robot.rotations) {
             c.tan_norm(relative_rotation_in_heading(inv, heading, *r, *q));
         }
         for (r, v) in reference.linear_velocities.iter().zip(robot.linear_velocities) {
-            c.vec3(inv * (*r - *v));
+            c.vec3(inv_matrix * (*r - *v));
         }
         for (r, w) in reference.angular_velocities.iter().zip(robot.angular_velocities) {
-            c.vec3(inv * (*r - *w));
+            c.vec3(inv_matrix * (*r - *w));
         }
         for r in reference.positions {
-            c.vec3(inv * (*r - root.translation));
+            c.vec3(inv_matrix * (*r - root.translation));
         }
         for r in reference.rotations {
             c.tan_norm(inv * *r);
         }
         c.take(self.num_joints).copy_from_slice(input.last_action);
         debug_assert_eq!(c.position(), self.teacher.len());
-        self.teacher.check_finite(out)
+        Ok(())
     }
 
     /// Writes the critic observation: the teacher's, then the privileged slices.
@@ -184,7 +193,7 @@ impl TeacherLayout {
     ) -> Result<(), ValidationError> {
         check_len("critic output", self.critic.len(), out.len())?;
         let (teacher, rest) = out.split_at_mut(self.teacher.len());
-        self.write_teacher(input, teacher)?;
+        self.fill_teacher(input, teacher)?;
         let dr = privileged.randomization;
         check_len("randomization.mass_scales", self.num_bodies, dr.mass_scales.len())?;
         check_len("randomization.kp_scales", self.num_joints, dr.kp_scales.len())?;

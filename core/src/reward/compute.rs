@@ -369,7 +369,7 @@ impl RewardFunction {
             .keypoint_rotations
             .iter()
             .zip(robot_kp.rotations)
-            .map(|(r, q)| rotation_angle(*r * q.conjugate()).powi(2))
+            .map(|(r, q)| angle_between(*r, *q).powi(2))
             .sum::<f64>()
             / robot_kp.rotations.len().max(1) as f64;
         set(RewardTerm::TrackBodyRotation, (-rotation_error / s.body_rotation).exp());
@@ -391,7 +391,7 @@ impl RewardFunction {
             RewardTerm::TrackRootVelocity,
             (-root_velocity_error / s.root_velocity).exp(),
         );
-        let root_angle = rotation_angle(reference.root.rotation * robot.root.rotation.conjugate());
+        let root_angle = angle_between(reference.root.rotation, robot.root.rotation);
         set(
             RewardTerm::TrackRootRotation,
             (-root_angle.powi(2) / s.root_rotation).exp(),
@@ -423,7 +423,8 @@ fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3], select: &dyn Fn(usize) 
     }
 }
 
-/// The rotation angle of `q` in [0, π].
-fn rotation_angle(q: DQuat) -> f64 {
-    2.0 * q.w.abs().min(1.0).acos()
+/// The angle in [0, π] of the rotation `a · b⁻¹` between two unit quaternions: that product's scalar part is
+/// their 4-vector dot product.
+fn angle_between(a: DQuat, b: DQuat) -> f64 {
+    2.0 * a.dot(b).abs().min(1.0).acos()
 }
