@@ -27,12 +27,18 @@ pub fn body_poses_into(model: &RobotModel, root: &Pose, q: &[f64], poses: &mut V
         let pose = match body.parent {
             None => *root,
             Some(parent) => {
-                let mut local = body.origin;
+                let mut rotation = body.origin.rotation;
                 if let Some(j) = body.joint {
-                    let joint = &model.joints[j];
-                    local.rotation = (local.rotation * DQuat::from_axis_angle(joint.axis, q[j])).normalize();
+                    rotation *= DQuat::from_axis_angle(model.joints[j].axis, q[j]);
                 }
-                poses[parent].compose(&local)
+                // Products of unit quaternions, not renormalised: their norms stay one to rounding down
+                // a robot's chains (tested), and a square root and a division per body would sit on the
+                // chain's critical path.
+                let parent = &poses[parent];
+                Pose {
+                    translation: parent.translation + parent.rotation * body.origin.translation,
+                    rotation: parent.rotation * rotation,
+                }
             }
         };
         poses.push(pose);
@@ -134,6 +140,21 @@ mod tests {
         assert!((ankle - expected).length() < 1e-9, "{ankle}");
         let head = keypoint_positions(&model, &poses)[model.keypoint_index("head_keypoint").unwrap()];
         assert!((head - DVec3::new(0.0, 0.0, 1.75)).length() < 1e-9);
+    }
+
+    #[test]
+    fn body_rotations_stay_unit_without_renormalising() {
+        let model = RobotModel::h1();
+        let root = Pose::new(DVec3::new(0.3, -0.2, 1.0), quat_from_rpy(0.3, -0.4, 2.0));
+        for seed in 0..20 {
+            for pose in body_poses(&model, &root, &random_q(&model, seed)) {
+                assert!(
+                    (pose.rotation.length() - 1.0).abs() < 1e-14,
+                    "{}",
+                    pose.rotation.length()
+                );
+            }
+        }
     }
 
     #[test]

@@ -244,26 +244,31 @@ impl MotionClip {
         lerp_into(&mut out.qd, &self.joint_velocities[i0], &self.joint_velocities[i1], a);
         let k = self.num_keypoints;
         let (r0, r1) = (i0 * k..(i0 + 1) * k, i1 * k..(i1 + 1) * k);
+        // Sized once, then written in place: no capacity check per element on the per-step path.
         let vec_lerp = |out: &mut Vec<DVec3>, src: &[DVec3]| {
-            out.clear();
-            out.extend(src[r0.clone()].iter().zip(&src[r1.clone()]).map(|(x, y)| x.lerp(*y, a)));
+            out.resize(k, DVec3::ZERO);
+            for ((dst, x), y) in out.iter_mut().zip(&src[r0.clone()]).zip(&src[r1.clone()]) {
+                *dst = x.lerp(*y, a);
+            }
         };
         vec_lerp(&mut out.keypoint_positions, &self.keypoint_positions);
         vec_lerp(&mut out.keypoint_velocities, &self.keypoint_velocities);
         vec_lerp(&mut out.keypoint_angular_velocities, &self.keypoint_angular_velocities);
-        out.keypoint_rotations.clear();
-        out.keypoint_rotations.extend(
-            self.keypoint_rotations[r0.clone()]
-                .iter()
-                .zip(&self.keypoint_rotations[r1.clone()])
-                .map(|(x, y)| slerp_near(*x, *y, a)),
-        );
+        out.keypoint_rotations.resize(k, DQuat::IDENTITY);
+        let rotations = self.keypoint_rotations[r0.clone()]
+            .iter()
+            .zip(&self.keypoint_rotations[r1.clone()]);
+        for (dst, (x, y)) in out.keypoint_rotations.iter_mut().zip(rotations) {
+            *dst = slerp_near(*x, *y, a);
+        }
     }
 }
 
 fn lerp_into(out: &mut Vec<f64>, a: &[f64], b: &[f64], t: f64) {
-    out.clear();
-    out.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * t));
+    out.resize(a.len(), 0.0);
+    for ((dst, x), y) in out.iter_mut().zip(a).zip(b) {
+        *dst = x + (y - x) * t;
+    }
 }
 
 fn smooth<T: Clone>(values: &[T], looping: bool, blend: impl Fn(&T, &T, &T) -> T) -> Vec<T> {

@@ -33,17 +33,18 @@ impl KeypointStates {
 
     /// [`from_body_frames`](Self::from_body_frames) in place, reusing the allocations (the per-step path).
     pub fn set_from_body_frames(&mut self, model: &RobotModel, poses: &[Pose], twists: &[Twist]) {
-        self.positions.clear();
-        self.rotations.clear();
-        self.linear_velocities.clear();
-        self.angular_velocities.clear();
-        for k in &model.keypoints {
+        let n = model.keypoints.len();
+        self.positions.resize(n, DVec3::ZERO);
+        self.rotations.resize(n, DQuat::IDENTITY);
+        self.linear_velocities.resize(n, DVec3::ZERO);
+        self.angular_velocities.resize(n, DVec3::ZERO);
+        for (i, k) in model.keypoints.iter().enumerate() {
             let (pose, twist) = (poses[k.body], twists[k.body]);
             let arm = pose.rotation * k.offset;
-            self.positions.push(pose.translation + arm);
-            self.rotations.push(pose.rotation);
-            self.linear_velocities.push(twist.linear + twist.angular.cross(arm));
-            self.angular_velocities.push(twist.angular);
+            self.positions[i] = pose.translation + arm;
+            self.rotations[i] = pose.rotation;
+            self.linear_velocities[i] = twist.linear + twist.angular.cross(arm);
+            self.angular_velocities[i] = twist.angular;
         }
     }
 

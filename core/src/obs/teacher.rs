@@ -142,10 +142,10 @@ impl TeacherLayout {
         check_len("last_action", self.num_joints, input.last_action.len())?;
 
         let root = input.robot_root;
-        let inv = heading_inverse(root.rotation);
+        let heading = heading_rotation(root.rotation);
+        let inv = heading.conjugate();
         // Vectors turn by the matrix: a third of the arithmetic of a quaternion rotation, some 200 a step.
         let inv_matrix = DMat3::from_quat(inv);
-        let heading = heading_rotation(root.rotation);
         let robot = &input.robot;
         let reference = &input.reference;
         let mut c = Cursor::new(out);

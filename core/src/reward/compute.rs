@@ -353,17 +353,15 @@ impl RewardFunction {
             (-mean_squared_difference(&reference.qd, &robot.qd) / s.dof_velocity).exp(),
         );
         let robot_kp = &input.robot_keypoints;
-        let position_error = |select: &dyn Fn(usize) -> bool| {
-            mean_squared_vec_difference(&reference.keypoint_positions, robot_kp.positions, select)
-        };
-        let lower = position_error(&|i| self.lower_keypoints[i]);
-        let upper = position_error(&|i| !self.lower_keypoints[i]);
+        let (reference_positions, robot_positions) = (&reference.keypoint_positions, robot_kp.positions);
+        let lower = mean_squared_vec_difference(reference_positions, robot_positions, |i| self.lower_keypoints[i]);
+        let upper = mean_squared_vec_difference(reference_positions, robot_positions, |i| !self.lower_keypoints[i]);
         set(
             RewardTerm::TrackBodyPosition,
             s.body_position_lower_weight * (-lower / s.body_position_lower).exp()
                 + s.body_position_upper_weight * (-upper / s.body_position_upper).exp(),
         );
-        let vr = position_error(&|i| self.vr_keypoints.contains(&i));
+        let vr = mean_squared_vec_difference(reference_positions, robot_positions, |i| self.vr_keypoints.contains(&i));
         set(RewardTerm::TrackVrKeypoints, (-vr / s.vr_keypoints).exp());
         let rotation_error = reference
             .keypoint_rotations
@@ -375,13 +373,10 @@ impl RewardFunction {
         set(RewardTerm::TrackBodyRotation, (-rotation_error / s.body_rotation).exp());
         let all = |_: usize| true;
         let velocity_error =
-            mean_squared_vec_difference(&reference.keypoint_velocities, robot_kp.linear_velocities, &all);
+            mean_squared_vec_difference(&reference.keypoint_velocities, robot_kp.linear_velocities, all);
         set(RewardTerm::TrackBodyVelocity, (-velocity_error / s.body_velocity).exp());
-        let angular_error = mean_squared_vec_difference(
-            &reference.keypoint_angular_velocities,
-            robot_kp.angular_velocities,
-            &all,
-        );
+        let angular_error =
+            mean_squared_vec_difference(&reference.keypoint_angular_velocities, robot_kp.angular_velocities, all);
         set(
             RewardTerm::TrackBodyAngularVelocity,
             (-angular_error / s.body_angular_velocity).exp(),
@@ -407,7 +402,7 @@ fn mean_squared_difference(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Mean over the selected points and their 3 axes of the squared difference.
-fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3], select: &dyn Fn(usize) -> bool) -> f64 {
+fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3], select: impl Fn(usize) -> bool) -> f64 {
     let mut sum = 0.0;
     let mut count = 0usize;
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
