@@ -49,7 +49,10 @@ pub(crate) struct Shared {
 
 /// One environment's outputs of a step, written in place.
 pub(crate) struct SlotOutput {
-    pub teacher: Vec<f32>,
+    /// The teacher observation where the critic's is not written; with the critic's, the teacher's is its
+    /// first part and is read there ([`teacher`](Self::teacher)), not copied.
+    teacher_alone: Vec<f32>,
+    teacher_len: usize,
     pub critic: Vec<f32>,
     pub student: Vec<f32>,
     /// See [`super::ObservationSet::reference_action`].
@@ -69,7 +72,8 @@ impl SlotOutput {
         let set = shared.config.observations;
         let len = |on: bool, n: usize| if on { n } else { 0 };
         SlotOutput {
-            teacher: vec![0.0; len(set.teacher, shared.teacher.teacher.len())],
+            teacher_alone: vec![0.0; len(set.teacher && !set.critic, shared.teacher.teacher.len())],
+            teacher_len: len(set.teacher, shared.teacher.teacher.len()),
             critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
             student: vec![0.0; len(set.student, shared.student.student.len())],
             reference_action: vec![0.0; len(set.reference_action, shared.model.num_joints())],
@@ -79,6 +83,15 @@ impl SlotOutput {
             terminated: false,
             truncated: false,
             finished: None,
+        }
+    }
+
+    /// The teacher observation (empty when it is not written).
+    pub fn teacher(&self) -> &[f32] {
+        if self.teacher_alone.is_empty() {
+            &self.critic[..self.teacher_len.min(self.critic.len())]
+        } else {
+            &self.teacher_alone
         }
     }
 }
@@ -102,6 +115,9 @@ pub(crate) struct Slot {
     index: usize,
     sim: Box<dyn Simulator>,
     rng: ChaCha8Rng,
+    /// The student's observation noise draws from its own stream, so that which observations a phase
+    /// writes never changes the episodes.
+    noise_rng: ChaCha8Rng,
     episode: Episode,
     state: RobotState,
     keypoints: KeypointStates,
@@ -161,6 +177,11 @@ impl Slot {
             index,
             sim,
             rng: ChaCha8Rng::seed_from_u64(slot_seed(shared.config.seed, index)),
+            noise_rng: {
+                let mut rng = ChaCha8Rng::seed_from_u64(slot_seed(shared.config.seed, index));
+                rng.set_stream(1);
+                rng
+            },
             episode: Episode {
                 clip: 0,
                 start_time: 0.0,
@@ -521,7 +542,9 @@ impl Slot {
             last_action: &self.last_action,
         };
         if set.teacher && !set.critic {
-            shared.teacher.write_teacher(&teacher_input, &mut self.output.teacher)?;
+            shared
+                .teacher
+                .write_teacher(&teacher_input, &mut self.output.teacher_alone)?;
         }
         if set.critic {
             let feet: Vec<DVec3> = shared.model.feet.iter().map(|&f| self.body_forces[f]).collect();
@@ -534,11 +557,6 @@ impl Slot {
             shared
                 .teacher
                 .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
-            if set.teacher {
-                // The critic's observation begins with the teacher's: written once, copied.
-                let teacher = self.output.teacher.len();
-                self.output.teacher.copy_from_slice(&self.output.critic[..teacher]);
-            }
         }
         if set.student {
             let input = StudentInput {
@@ -549,7 +567,9 @@ impl Slot {
                 history: &self.history,
             };
             shared.student.write_student(&input, &mut self.output.student)?;
-            self.episode.obs_noise.apply(&mut self.output.student, &mut self.rng)?;
+            self.episode
+                .obs_noise
+                .apply(&mut self.output.student, &mut self.noise_rng)?;
         }
         Ok(())
     }
@@ -564,9 +584,15 @@ impl Slot {
     fn outputs_finite(&self) -> bool {
         let o = &self.output;
         o.reward.is_finite()
-            && [&o.teacher, &o.critic, &o.student, &o.reference_action, &o.final_critic]
-                .into_iter()
-                .all(|values| all_finite(values))
+            && [
+                &o.teacher_alone,
+                &o.critic,
+                &o.student,
+                &o.reference_action,
+                &o.final_critic,
+            ]
+            .into_iter()
+            .all(|values| all_finite(values))
     }
 
     /// The robot state now (for recording and evaluation).

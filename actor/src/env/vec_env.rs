@@ -240,7 +240,7 @@ impl VecEnv {
     fn copy_observations(&mut self, env: usize) {
         let o = &self.slots[env].output;
         for (buffer, row) in [
-            (&mut self.buffers.teacher, &o.teacher),
+            (&mut self.buffers.teacher, o.teacher()),
             (&mut self.buffers.critic, &o.critic),
             (&mut self.buffers.student, &o.student),
             (&mut self.buffers.reference_action, &o.reference_action),
@@ -320,7 +320,7 @@ impl VecEnv {
         b.finished.clear();
         for (i, slot) in self.slots.iter().enumerate() {
             let o = &slot.output;
-            b.teacher.extend_from_slice(&o.teacher);
+            b.teacher.extend_from_slice(o.teacher());
             b.critic.extend_from_slice(&o.critic);
             b.student.extend_from_slice(&o.student);
             b.reference_action.extend_from_slice(&o.reference_action);
