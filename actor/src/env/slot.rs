@@ -140,6 +140,8 @@ pub(crate) struct Slot {
     foot_states: Vec<FootState>,
     foot_events: Vec<FootEvent>,
     body_forces: Vec<DVec3>,
+    /// The feet's entries of `body_forces`, for the critic.
+    foot_forces: Vec<DVec3>,
     /// The world frames of every body for the state, by the model's kinematics (kept for their allocations).
     body_poses: Vec<Pose>,
     body_twists: Vec<Twist>,
@@ -210,6 +212,7 @@ impl Slot {
             foot_states: Vec::with_capacity(model.feet.len()),
             foot_events: vec![FootEvent::default(); model.feet.len()],
             body_forces: vec![DVec3::ZERO; model.bodies.len()],
+            foot_forces: Vec::with_capacity(model.feet.len()),
             body_poses: Vec::with_capacity(model.bodies.len()),
             body_twists: Vec::with_capacity(model.bodies.len()),
             randomization_strength: shared.initial_randomization_strength,
@@ -547,10 +550,12 @@ impl Slot {
                 .write_teacher(&teacher_input, &mut self.output.teacher_alone)?;
         }
         if set.critic {
-            let feet: Vec<DVec3> = shared.model.feet.iter().map(|&f| self.body_forces[f]).collect();
+            self.foot_forces.clear();
+            self.foot_forces
+                .extend(shared.model.feet.iter().map(|&f| self.body_forces[f]));
             let privileged = PrivilegedInput {
                 randomization: &self.episode.randomization,
-                feet_contact_forces: &feet,
+                feet_contact_forces: &self.foot_forces,
                 robot_root: &root,
                 root_linear_velocity: self.state.root_twist.linear,
             };
@@ -581,18 +586,12 @@ impl Slot {
             .joint_positions_into(self.episode.start_time + next_s, &mut self.next_reference_q);
     }
 
+    /// Whether the outputs that no writer has checked are finite: the teacher's and critic's writers refuse
+    /// a non-finite observation themselves (and the final critic observation is a copy of a checked one);
+    /// the student's noise is added after its writer's check.
     fn outputs_finite(&self) -> bool {
         let o = &self.output;
-        o.reward.is_finite()
-            && [
-                &o.teacher_alone,
-                &o.critic,
-                &o.student,
-                &o.reference_action,
-                &o.final_critic,
-            ]
-            .into_iter()
-            .all(|values| all_finite(values))
+        o.reward.is_finite() && all_finite(&o.student) && all_finite(&o.reference_action)
     }
 
     /// The robot state now (for recording and evaluation).
