@@ -303,8 +303,10 @@ impl Slot {
         self.feet.reset();
         // The new episode has no contact history yet: the critic must not see the last episode's forces.
         self.body_forces.fill(DVec3::ZERO);
-        shared.student.write_proprioception(&self.state, &mut self.proprio)?;
-        self.history.fill(&self.proprio, &self.last_action)?;
+        if shared.config.observations.student {
+            shared.student.write_proprioception(&self.state, &mut self.proprio)?;
+            self.history.fill(&self.proprio, &self.last_action)?;
+        }
         Ok(())
     }
 
@@ -493,8 +495,11 @@ impl Slot {
         self.episode.stats.record_step(&breakdown, control_dt);
 
         self.last_action.copy_from_slice(&self.action);
-        shared.student.write_proprioception(&self.state, &mut self.proprio)?;
-        self.history.push(&self.proprio, &self.last_action)?;
+        // The proprioception history is the student's alone.
+        if shared.config.observations.student {
+            shared.student.write_proprioception(&self.state, &mut self.proprio)?;
+            self.history.push(&self.proprio, &self.last_action)?;
+        }
         if shared.masks.maybe_switch(&mut self.episode.mask, &mut self.rng) {
             self.episode.stats.mode_switches += 1;
         }
