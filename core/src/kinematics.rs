@@ -11,8 +11,8 @@ pub struct Twist {
     pub angular: DVec3,
 }
 
-/// World pose of every body (indexed like `model.bodies`) for the root pose `root` and joint angles `q`
-/// (in `model.joints` order).
+/// World pose of every body (indexed like `model.bodies`) for the root pose `root` (a unit rotation, as
+/// the engines and clips give) and joint angles `q` (in `model.joints` order).
 pub fn body_poses(model: &RobotModel, root: &Pose, q: &[f64]) -> Vec<Pose> {
     let mut poses = Vec::with_capacity(model.bodies.len());
     body_poses_into(model, root, q, &mut poses);

@@ -78,8 +78,9 @@ pub fn rpy_from_quat(q: DQuat) -> (f64, f64, f64) {
 /// are less than 0.063 rad apart (there the two differ by under 1e-6 rad): neighbouring frames of a clip
 /// nearly always are, and the exact form costs an arccosine and three sines per rotation.
 pub fn slerp_near(a: DQuat, b: DQuat, t: f64) -> DQuat {
-    let b = if a.dot(b) < 0.0 { -b } else { b };
-    if a.dot(b) > 0.9995 {
+    let dot = a.dot(b);
+    let b = if dot < 0.0 { -b } else { b };
+    if dot.abs() > 0.9995 {
         (a + (b - a) * t).normalize()
     } else {
         a.slerp(b, t)

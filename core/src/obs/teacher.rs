@@ -144,7 +144,7 @@ impl TeacherLayout {
         let root = input.robot_root;
         let heading = heading_rotation(root.rotation);
         let inv = heading.conjugate();
-        // Vectors turn by the matrix: a third of the arithmetic of a quaternion rotation, some 200 a step.
+        // Vectors turn by the matrix: about half the arithmetic of a quaternion rotation, 160 per observation.
         let inv_matrix = DMat3::from_quat(inv);
         let robot = &input.robot;
         let reference = &input.reference;
