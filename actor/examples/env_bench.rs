@@ -12,6 +12,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use hover_actor::env::{EnvConfig, ObservationSet, VecEnv};
+use hover_actor::role::phase_observations;
 use hover_actor::sim::{simulator, Engine, PhysicsParams, SimConfig};
 use hover_core::motion::builtin;
 use hover_core::robot::RobotModel;
@@ -19,21 +20,17 @@ use hover_core::state::RobotState;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-/// The observations each training phase asks the environment for (`train::phase`).
-fn phases() -> [(&'static str, ObservationSet); 2] {
-    let set = |teacher, critic, student, reference_action| ObservationSet {
-        teacher,
-        critic,
-        student,
-        reference_action,
-    };
-    [
-        ("oracle PPO (teacher, critic)", set(true, true, false, false)),
+/// The observations each training phase asks the environment for, named as the phases name them
+/// (`train::phase`), through the mapping the actor uses for a phase.
+fn phases() -> Result<[(&'static str, ObservationSet); 2], Box<dyn std::error::Error>> {
+    let set = |names: &[&str]| phase_observations(&names.iter().map(|n| n.to_string()).collect::<Vec<_>>());
+    Ok([
+        ("oracle PPO (teacher, critic)", set(&["teacher", "critic"])?),
         (
             "student DAgger (teacher, student, reference action)",
-            set(true, false, true, true),
+            set(&["teacher", "student", "reference_action"])?,
         ),
-    ]
+    ])
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -71,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Rounds alternate between the environments and the raw worlds so that all see the same machine
     // load; the fastest round of each is reported (interference only ever slows a round down).
     let rounds: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5);
-    let mut envs = phases()
+    let mut envs = phases()?
         .into_iter()
         .map(|(name, observations)| {
             let config = EnvConfig {

@@ -419,8 +419,8 @@ impl Simulator for RobotSim {
         };
         state.q.resize(self.model.num_joints(), 0.0);
         self.read_joint_positions(&mut state.q);
-        state.qd.clear();
-        state.qd.extend(self.dofs.iter().map(|&d| v[d] as f64));
+        state.qd.resize(self.model.num_joints(), 0.0);
+        self.read_joint_velocities(&mut state.qd);
     }
 
     fn joint_positions(&self) -> Vec<f64> {
