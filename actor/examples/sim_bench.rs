@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use hover_actor::sim::{simulator, Actuator, Engine, LimitRows, PhysicsParams, SimConfig, Simulator};
+use hover_actor::sim::{simulator, Actuator, Engine, GroundPairs, LimitRows, PhysicsParams, SimConfig, Simulator};
 use hover_core::math::DVec3;
 use hover_core::robot::RobotModel;
 use rayon::prelude::*;
@@ -230,10 +230,11 @@ fn print_levers(
         actuator: Actuator::ImplicitMotor,
         limit_rows: LimitRows::Always,
         ccd: true,
+        ground_pairs: GroundPairs::Always,
         ..base.clone()
     };
     let variants: Vec<(&str, SimConfig)> = vec![
-        ("before: motor rows, limit rows, CCD", before.clone()),
+        ("before: motor rows, limit rows, CCD, all ground pairs", before.clone()),
         (
             "limit rows only beyond the limit",
             SimConfig {
@@ -248,7 +249,20 @@ fn print_levers(
                 ..before.clone()
             },
         ),
-        ("CCD off", SimConfig { ccd: false, ..before }),
+        (
+            "CCD off",
+            SimConfig {
+                ccd: false,
+                ..before.clone()
+            },
+        ),
+        (
+            "ground pairs only near the ground",
+            SimConfig {
+                ground_pairs: GroundPairs::NearGround,
+                ..before
+            },
+        ),
         ("all levers (the default)", base.clone()),
     ];
     const ROUNDS: usize = 5;
@@ -266,13 +280,13 @@ fn print_levers(
     let mujoco_speed = mujoco.map(|m| m.steps_per_second);
     println!();
     println!(
-        "{:<38} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11}",
+        "{:<52} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11}",
         "lever (1 world, 1 thread)", "µs/step", "speedup", "÷ mujoco", "stand Δz", "stand Δxy", "wave q-mj"
     );
     for ((name, config), speed) in variants.iter().zip(&speeds) {
         let f = fidelity(model, config, params, scenario, mujoco)?;
         println!(
-            "{name:<38} {:>9.1} {:>8.2}× {:>10} {:>11} {:>11} {:>11}",
+            "{name:<52} {:>9.1} {:>8.2}× {:>10} {:>11} {:>11} {:>11}",
             1e6 / speed,
             speed / speeds[0],
             mujoco_speed.map_or("-".to_string(), |m| format!("{:.3}", speed / m)),

@@ -577,9 +577,11 @@ impl Slot {
                 history: &self.history,
             };
             shared.student.write_student(&input, &mut self.output.student)?;
+            // Noise that overflows a value ends the episode as any non-finite output does.
             self.episode
                 .obs_noise
-                .apply(&mut self.output.student, &mut self.noise_rng)?;
+                .apply(&mut self.output.student, &mut self.noise_rng)
+                .map_err(|e| EnvError::NonFinite(format!("student observation of environment {}: {e}", self.index)))?;
         }
         Ok(())
     }
@@ -591,12 +593,12 @@ impl Slot {
             .joint_positions_into(self.episode.start_time + next_s, &mut self.next_reference_q);
     }
 
-    /// Whether the outputs that no writer has checked are finite: the teacher's and critic's writers refuse
-    /// a non-finite observation themselves (and the final critic observation is a copy of a checked one);
-    /// the student's noise is added after its writer's check.
+    /// Whether the outputs that no writer has checked are finite: the observations' writers refuse a
+    /// non-finite observation themselves (the student's noise checks what it changed, and the final
+    /// critic observation is a copy of a checked one).
     fn outputs_finite(&self) -> bool {
         let o = &self.output;
-        o.reward.is_finite() && all_finite(&o.student) && all_finite(&o.reference_action)
+        o.reward.is_finite() && all_finite(&o.reference_action)
     }
 
     /// The robot state now (for recording and evaluation).

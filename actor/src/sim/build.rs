@@ -25,6 +25,24 @@ pub struct BuiltWorld {
     pub links: Vec<usize>,
     /// Index in the generalised velocity of each joint's degree of freedom (model joint order).
     pub dofs: Vec<usize>,
+    /// The colliders of each model body.
+    pub body_colliders: Vec<Vec<ColliderHandle>>,
+    /// How far (m) each model body's colliders reach from its origin: the radius of the sphere about
+    /// the origin that holds them.
+    pub body_reach: Vec<Real>,
+}
+
+/// The collision groups of a robot collider: with the ground or not, and with the other bodies where
+/// self-collision is on.
+pub fn robot_groups(config: &SimConfig, with_ground: bool) -> InteractionGroups {
+    let mut filter = Group::NONE;
+    if with_ground {
+        filter |= GROUND_GROUP;
+    }
+    if config.self_collision {
+        filter |= ROBOT_GROUP;
+    }
+    InteractionGroups::new(ROBOT_GROUP, filter, InteractionTestMode::And)
 }
 
 /// Rapier's integration parameters for `config`.
@@ -65,13 +83,9 @@ pub fn build_world(model: &RobotModel, config: &SimConfig, params: &PhysicsParam
         None,
     );
 
-    let robot_filter = if config.self_collision {
-        GROUND_GROUP | ROBOT_GROUP
-    } else {
-        GROUND_GROUP
-    };
     let torso = torso_index(model, config)?;
     let mut bodies = Vec::with_capacity(model.bodies.len());
+    let (mut body_colliders, mut body_reach) = (Vec::new(), Vec::new());
     for (index, body) in model.bodies.iter().enumerate() {
         let mprops = mass_properties(body, params.mass_scales[index], com_offset(index, torso, params))?;
         let rb = RigidBodyBuilder::dynamic()
@@ -79,21 +93,27 @@ pub fn build_world(model: &RobotModel, config: &SimConfig, params: &PhysicsParam
             .additional_mass_properties(mprops)
             .build();
         let handle = world.insert_body(rb);
+        let mut colliders = Vec::with_capacity(body.collisions.len());
+        let mut reach: Real = 0.0;
         for collision in &body.collisions {
             let collider = ColliderBuilder::new(shape(&collision.shape))
                 .position(convert::pose(&shape_frame(&collision.shape, &collision.origin)))
                 .density(0.0)
                 .friction(params.friction as Real)
-                .collision_groups(InteractionGroups::new(
-                    ROBOT_GROUP,
-                    robot_filter,
-                    InteractionTestMode::And,
-                ))
+                .collision_groups(robot_groups(config, true))
                 .user_data(index as u128)
                 .build();
-            world.insert_collider(collider, Some(handle));
+            let sphere = collider.shape().compute_bounding_sphere(
+                collider
+                    .position_wrt_parent()
+                    .unwrap_or(&rapier3d::math::Pose::IDENTITY),
+            );
+            reach = reach.max(sphere.center.length() + sphere.radius);
+            colliders.push(world.insert_collider(collider, Some(handle)));
         }
         bodies.push(handle);
+        body_colliders.push(colliders);
+        body_reach.push(reach);
     }
 
     for (index, body) in model.bodies.iter().enumerate().skip(1) {
@@ -143,6 +163,8 @@ pub fn build_world(model: &RobotModel, config: &SimConfig, params: &PhysicsParam
         multibody,
         links,
         dofs,
+        body_colliders,
+        body_reach,
     })
 }
 

@@ -43,12 +43,32 @@ pub enum LimitRows {
     Always,
 }
 
+/// Which of the robot's bodies rapier pairs with the ground.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GroundPairs {
+    /// A body's colliders are paired with the ground only in a step that starts with the body within
+    /// reach of it ([`GROUND_PAIR_MARGIN`] beyond its colliders' extent below its origin and what its
+    /// velocity can carry it down in the step). The ground is a half-space, whose bounding box is
+    /// infinite: the broad phase would otherwise pair it with every collider, and the narrow phase
+    /// update each pair, every step. The same contacts; the default.
+    #[default]
+    NearGround,
+    /// Every collider paired with the ground in every step: kept for comparison.
+    Always,
+}
+
+/// How far (m) above the ground a body's lowest point may be and still be paired with it under
+/// [`GroundPairs::NearGround`]: five times rapier's prediction distance, within which its contacts
+/// begin.
+pub const GROUND_PAIR_MARGIN: f64 = 0.1;
+
 /// Settings of the physics engine, the same for every environment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
-    /// The physics engine. The solver fields below (iterations, contact spring, actuator rows, CCD) are
-    /// rapier's; MuJoCo runs its own defaults (see docs/simulation.md).
+    /// The physics engine. The solver fields below (iterations, contact spring, actuator rows, CCD, ground
+    /// pairs) are rapier's; MuJoCo runs its own defaults (see docs/simulation.md).
     pub engine: super::Engine,
     /// Physics time step (s).
     pub dt: f64,
@@ -72,6 +92,7 @@ pub struct SimConfig {
     /// Rapier's continuous collision detection (sweeps of fast bodies against the ground). The ground is
     /// a half-space, which no link can tunnel through, so it is off by default.
     pub ccd: bool,
+    pub ground_pairs: GroundPairs,
     /// The body whose centre of mass [`PhysicsParams::torso_com_offset`] moves.
     pub torso_body: String,
     /// Gravity along −z (m/s²).
@@ -93,6 +114,7 @@ impl Default for SimConfig {
             actuator: Actuator::ImplicitSpring,
             limit_rows: LimitRows::BeyondLimit,
             ccd: false,
+            ground_pairs: GroundPairs::NearGround,
             torso_body: "torso_link".to_string(),
             gravity: 9.81,
         }

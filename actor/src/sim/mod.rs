@@ -20,7 +20,7 @@ pub mod mjcf;
 mod mujoco_sim;
 mod robot_sim;
 
-pub use config::{Actuator, LimitRows, PhysicsParams, SimConfig};
+pub use config::{Actuator, GroundPairs, LimitRows, PhysicsParams, SimConfig, GROUND_PAIR_MARGIN};
 pub use engine::{simulator, Engine, Simulator};
 pub use error::SimError;
 #[cfg(feature = "mujoco")]

@@ -8,7 +8,7 @@ use rapier3d::dynamics::MultibodyJoint;
 use rapier3d::prelude::*;
 
 use super::build::{self, BuiltWorld};
-use super::config::{Actuator, LimitRows, PhysicsParams, SimConfig};
+use super::config::{Actuator, GroundPairs, LimitRows, PhysicsParams, SimConfig, GROUND_PAIR_MARGIN};
 use super::engine::{Engine, Simulator};
 use super::{contacts, convert, inputs, SimError};
 
@@ -71,6 +71,10 @@ pub struct RobotSim {
     qd_before: Vec<f64>,
     /// Extra torque per joint added outside the PD law (domain-randomised torque noise).
     torque_offsets: Vec<f64>,
+    body_colliders: Vec<Vec<ColliderHandle>>,
+    body_reach: Vec<Real>,
+    /// Whether each body's colliders are paired with the ground now ([`GroundPairs::NearGround`]).
+    ground_paired: Vec<bool>,
 }
 
 impl RobotSim {
@@ -102,6 +106,8 @@ impl RobotSim {
             multibody,
             links,
             dofs,
+            body_colliders,
+            body_reach,
         } = build::build_world(model, config, params)?;
         let n = model.num_joints();
         let mut sim = RobotSim {
@@ -124,6 +130,9 @@ impl RobotSim {
             q_before: vec![0.0; n],
             qd_before: vec![0.0; n],
             torque_offsets: vec![0.0; n],
+            ground_paired: vec![true; body_colliders.len()],
+            body_colliders,
+            body_reach,
         };
         sim.update_gains();
         sim.set_state(&RobotState::default_standing(model))?;
@@ -169,6 +178,29 @@ impl RobotSim {
                 return;
             }
             self.retaken_steps += 1;
+        }
+    }
+
+    /// Pairs each body's colliders with the ground only while the body is within reach of it
+    /// ([`GroundPairs::NearGround`]): its lowest possible point this step (its origin's height less its
+    /// colliders' reach and what its velocity carries it down in a step) below [`GROUND_PAIR_MARGIN`].
+    fn update_ground_pairs(&mut self) {
+        if self.config.ground_pairs == GroundPairs::Always {
+            return;
+        }
+        let dt = self.config.dt as Real;
+        for (body, &handle) in self.bodies.iter().enumerate() {
+            let rb = &self.world.bodies[handle];
+            let reach = self.body_reach[body];
+            let descent = ((-rb.linvel().z).max(0.0) + rb.angvel().length() * reach) * dt;
+            let near = rb.translation().z - reach - descent < GROUND_PAIR_MARGIN as Real;
+            if near != self.ground_paired[body] {
+                self.ground_paired[body] = near;
+                let groups = build::robot_groups(&self.config, near);
+                for &collider in &self.body_colliders[body] {
+                    self.world.colliders[collider].set_collision_groups(groups);
+                }
+            }
         }
     }
 
@@ -366,6 +398,9 @@ impl Simulator for RobotSim {
         self.multibody = built.multibody;
         self.links = built.links;
         self.dofs = built.dofs;
+        self.ground_paired = vec![true; built.body_colliders.len()];
+        self.body_colliders = built.body_colliders;
+        self.body_reach = built.body_reach;
         self.update_motors();
         self.set_state(state)
     }
@@ -456,6 +491,7 @@ impl Simulator for RobotSim {
         self.read_joint_velocities(&mut qd);
         (self.q_before, self.qd_before) = (q, qd);
         self.update_limit_rows();
+        self.update_ground_pairs();
         match self.config.actuator {
             Actuator::ExplicitPd => {
                 for (j, joint) in self.model.joints.iter().enumerate() {

@@ -1,12 +1,12 @@
 //! Determinism contracts: the same state and actions give bit-identical trajectories, a reset
-//! simulator steps exactly as a fresh one, and leaving out the limit rows that cannot push changes
-//! nothing.
+//! simulator steps exactly as a fresh one, and leaving out the limit rows that cannot push, or the
+//! ground's pairs with the bodies far from it, changes nothing.
 
-use hover_actor::sim::{Actuator, LimitRows, PhysicsParams, RobotSim, SimConfig, Simulator};
+use hover_actor::sim::{Actuator, GroundPairs, LimitRows, PhysicsParams, RobotSim, SimConfig, Simulator};
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 
-use crate::sim_support::{build, engines};
+use crate::sim_support::{build, engines, standing_params};
 
 fn state_bits(state: &RobotState) -> Vec<u64> {
     let t = state.root.translation;
@@ -99,5 +99,44 @@ fn limit_rows_only_beyond_the_limit_step_bit_identically_to_rows_every_step() {
             trajectory(&mut always, &model, 150),
             "{actuator:?}"
         );
+    }
+}
+
+#[test]
+fn ground_pairs_only_near_the_ground_step_bit_identically_to_every_pair() {
+    // The upper body waves and the legs stand: only the feet come near the ground.
+    let model = RobotModel::h1();
+    let params = standing_params(&model);
+    let sim = |ground_pairs| {
+        let config = SimConfig {
+            ground_pairs,
+            ..SimConfig::default()
+        };
+        RobotSim::new(&model, &config, &params).unwrap()
+    };
+    let waving = |step: usize| -> Vec<f64> {
+        let swinging = targets(&model, step);
+        model
+            .joints
+            .iter()
+            .zip(swinging)
+            .map(|(joint, target)| {
+                if joint.lower_body {
+                    joint.default_position
+                } else {
+                    target
+                }
+            })
+            .collect()
+    };
+    let (mut near, mut always) = (sim(GroundPairs::NearGround), sim(GroundPairs::Always));
+    for step in 0..150 {
+        for sim in [&mut near, &mut always] {
+            sim.step_control(&waving(step)).unwrap();
+        }
+        assert!(!always.non_foot_ground_contact(), "step {step}");
+        assert_eq!(state_bits(&near.state()), state_bits(&always.state()), "step {step}");
+        assert_eq!(near.applied_torques(), always.applied_torques(), "step {step}");
+        assert_eq!(near.foot_contact_forces(), always.foot_contact_forces(), "step {step}");
     }
 }

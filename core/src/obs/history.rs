@@ -1,8 +1,10 @@
 //! A fixed-length ring buffer of past (proprioception, action) frames for the student.
 
+use crate::obs::layout::all_finite;
 use crate::validation::{check_len, ValidationError};
 
-/// The last `capacity` frames, each `proprio_len + action_len` floats (proprioception first).
+/// The last `capacity` frames, each `proprio_len + action_len` floats (proprioception first). Every frame
+/// is finite: a frame with a NaN or an infinity is refused.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProprioHistory {
     proprio_len: usize,
@@ -89,7 +91,13 @@ impl ProprioHistory {
 
     fn check(&self, proprio: &[f32], action: &[f32]) -> Result<(), ValidationError> {
         check_len("history proprioception", self.proprio_len, proprio.len())?;
-        check_len("history action", self.action_len, action.len())
+        check_len("history action", self.action_len, action.len())?;
+        for (field, values) in [("history proprioception", proprio), ("history action", action)] {
+            if !all_finite(values) {
+                return Err(ValidationError::invalid(field, "a value is not finite"));
+            }
+        }
+        Ok(())
     }
 
     fn write_slot(&mut self, slot: usize, proprio: &[f32], action: &[f32]) {

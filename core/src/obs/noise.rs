@@ -7,13 +7,14 @@ use rand::Rng;
 
 use crate::validation::{check_len, check_non_negative, ValidationError};
 
-use super::layout::ObsLayout;
+use super::layout::{all_finite, ObsLayout};
 
 /// Per-slice noise amplitudes resolved against one layout; `x += scale · U(−1, 1)` entry by entry.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObsNoise {
     len: usize,
-    ranges: Vec<(Range<usize>, f32)>,
+    /// Each noisy slice: its name, where it lies and its amplitude.
+    ranges: Vec<(String, Range<usize>, f32)>,
 }
 
 impl ObsNoise {
@@ -35,7 +36,7 @@ impl ObsNoise {
                 ValidationError::invalid(&field, format!("layout '{}' has no slice '{name}'", layout.name))
             })?;
             if scale > 0.0 {
-                ranges.push((range, scale as f32));
+                ranges.push((name.clone(), range, scale as f32));
             }
         }
         Ok(ObsNoise {
@@ -48,12 +49,20 @@ impl ObsNoise {
         self.ranges.is_empty()
     }
 
-    /// Adds the noise to an observation of the layout.
+    /// Adds the noise to an observation of the layout, and checks that what it changed is still finite
+    /// (a value within the noise of `f32::MAX` overflows), so that a finite observation stays finite.
     pub fn apply<R: Rng + ?Sized>(&self, obs: &mut [f32], rng: &mut R) -> Result<(), ValidationError> {
         check_len("noisy observation", self.len, obs.len())?;
-        for (range, scale) in &self.ranges {
-            for x in &mut obs[range.clone()] {
+        for (name, range, scale) in &self.ranges {
+            let values = &mut obs[range.clone()];
+            for x in values.iter_mut() {
                 *x += scale * rng.random_range(-1.0f32..=1.0);
+            }
+            if !all_finite(values) {
+                return Err(ValidationError::invalid(
+                    format!("noisy observation slice '{name}'"),
+                    "a value is not finite after the noise",
+                ));
             }
         }
         Ok(())

@@ -124,6 +124,8 @@ impl StudentLayout {
         last_action.copy_from_slice(input.last_action);
         check_len("history frame", p + nj, input.history.frame_len())?;
         input.history.write_newest_first(history)?;
-        self.student.check_finite(out)
+        // The history's frames are finite (it refuses any other), so only the slices before it are checked.
+        let before_history = out.len() - input.history.flat_len();
+        self.student.check_finite(&out[..before_history])
     }
 }

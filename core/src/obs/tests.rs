@@ -209,6 +209,24 @@ fn history_shifts_newest_first_and_wraps() {
 }
 
 #[test]
+fn history_refuses_a_non_finite_frame_and_keeps_its_frames() {
+    // The student's writer checks only the slices before the history, on the strength of this refusal.
+    let mut h = ProprioHistory::new(2, 2, 1);
+    h.push(&[1.0, 1.0], &[1.0]).unwrap();
+    for (proprio, action, field) in [
+        ([f32::NAN, 0.0], [0.0], "history proprioception"),
+        ([0.0, 0.0], [f32::INFINITY], "history action"),
+    ] {
+        let err = h.push(&proprio, &action).unwrap_err().to_string();
+        assert!(err.contains(field), "{err}");
+        assert!(h.fill(&proprio, &action).is_err());
+    }
+    let mut out = vec![0.0f32; 6];
+    h.write_newest_first(&mut out).unwrap();
+    assert_eq!(out, [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+}
+
+#[test]
 fn student_observation_concatenates_its_parts() {
     let model = RobotModel::h1();
     let layout = StudentLayout::new(&model);
@@ -264,6 +282,15 @@ fn observation_noise_touches_only_its_slices_within_its_amplitude() {
             assert_eq!(*v, 1.0, "{i}");
         }
     }
+    // A value within the noise of f32::MAX overflows: an error naming the slice, not an infinity.
+    let mut huge = vec![0.0f32; 1782];
+    huge[gravity.clone()].fill(f32::MAX);
+    let large: BTreeMap<String, f64> = [("projected_gravity".to_string(), 1e38)].into();
+    let overflowing = ObsNoise::new(&layout.student, &large).unwrap();
+    let err = (0..64)
+        .find_map(|_| overflowing.apply(&mut huge, &mut rng).err())
+        .expect("an overflow within 64 draws");
+    assert!(err.to_string().contains("projected_gravity"), "{err}");
     let unknown: BTreeMap<String, f64> = [("gravity".to_string(), 0.05)].into();
     let err = ObsNoise::new(&layout.student, &unknown).unwrap_err();
     assert!(err.to_string().contains("observation_noise.scales.gravity"), "{err}");
