@@ -125,7 +125,7 @@ impl StudentLayout {
         check_len("history frame", p + nj, input.history.frame_len())?;
         input.history.write_newest_first(history)?;
         // The history's frames are finite (it refuses any other), so only the slices before it are checked.
-        let before_history = out.len() - input.history.flat_len();
-        self.student.check_finite(&out[..before_history])
+        let history_len = history.len();
+        self.student.check_finite(&out[..out.len() - history_len])
     }
 }

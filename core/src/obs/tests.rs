@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
-use crate::command::{write_masked_command, CommandInput, CommandLayout, NamedMode};
+use crate::command::{write_masked_command, CommandInput, CommandLayout, CommandMask, NamedMode};
 use crate::kinematics::Twist;
 use crate::math::{quat_from_rpy, DQuat, DVec3, Pose};
 use crate::randomization::EpisodeRandomization;
@@ -349,6 +349,21 @@ fn non_finite_inputs_are_errors_naming_the_slice() {
     state.qd[3] = f64::INFINITY;
     let err = student.write_proprioception(&state, &mut [0.0; 44]).unwrap_err();
     assert!(err.to_string().contains("joint_velocities[3]"), "{err}");
+
+    // The student's writer checks the slices before the history itself.
+    let state = RobotState::default_standing(&model);
+    let mut reference = MotionFrame::from_state(&model, &state);
+    reference.q[3] = f64::NAN;
+    let mask = CommandMask::all(student.command.num_elements());
+    let input = StudentInput {
+        robot: &state,
+        reference: &reference,
+        mask: &mask,
+        last_action: &[0.0; 19],
+        history: &student.new_history(),
+    };
+    let err = student.write_student(&input, &mut [0.0; 1782]).unwrap_err();
+    assert!(err.to_string().contains("command"), "{err}");
 }
 
 #[test]
