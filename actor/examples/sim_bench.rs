@@ -22,18 +22,6 @@ struct Reference {
     trajectories: HashMap<&'static str, Vec<Vec<f64>>>,
 }
 
-/// Gains of fixed-target standing (as the standing test): hips and knees ×5, ankles ×40, leg damping ×3.
-fn standing_params(model: &RobotModel) -> PhysicsParams {
-    let mut params = PhysicsParams::nominal(model);
-    for (j, joint) in model.joints.iter().enumerate() {
-        if joint.lower_body {
-            params.stiffness_scales[j] = if joint.name.contains("ankle") { 40.0 } else { 5.0 };
-            params.damping_scales[j] = 3.0;
-        }
-    }
-    params
-}
-
 /// Height (m) the `air` scenario starts above the spawn height: the robot falls freely for its 1 s, so
 /// that the articulation and the actuators are compared without contacts.
 const AIR_LIFT: f64 = 6.0;
@@ -303,7 +291,7 @@ fn main() -> Result<()> {
     let quick = args.iter().any(|a| a == "--quick");
     let steps = if quick { 2_000 } else { 20_000 };
     let model = RobotModel::h1();
-    let params = standing_params(&model);
+    let params = PhysicsParams::fixed_target_standing(&model);
     let base = SimConfig::default();
     let scenario = scenarios(&model, base.control_dt());
 

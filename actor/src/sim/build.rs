@@ -45,6 +45,11 @@ pub fn robot_groups(config: &SimConfig, with_ground: bool) -> InteractionGroups 
     InteractionGroups::new(ROBOT_GROUP, filter, InteractionTestMode::And)
 }
 
+/// Whether a robot collider of `groups` ([`robot_groups`]) is paired with the ground.
+pub fn touches_ground(groups: InteractionGroups) -> bool {
+    groups.filter.intersects(GROUND_GROUP)
+}
+
 /// Rapier's integration parameters for `config`.
 pub fn integration_parameters(config: &SimConfig) -> IntegrationParameters {
     let contact = SpringCoefficients::new(

@@ -198,6 +198,22 @@ impl PhysicsParams {
         }
     }
 
+    /// The gains under which the robot stands on fixed default targets, without a policy supplying the
+    /// balance (the standing tests and `sim_bench`): the legs' stiffness ×5 and damping ×3, the ankles'
+    /// stiffness ×40. Their RL stiffness (20 N·m/rad) is a small fraction of the m·g·h ≈ 450 N·m/rad that
+    /// holds a rigid inverted pendulum over the feet, and at ×15 the robot leans onto its toes and falls
+    /// within 3 s; ×40 (800 N·m/rad, still clamped to the 40 N·m effort) holds.
+    pub fn fixed_target_standing(model: &RobotModel) -> PhysicsParams {
+        let mut params = PhysicsParams::nominal(model);
+        for (j, joint) in model.joints.iter().enumerate() {
+            if joint.lower_body {
+                params.stiffness_scales[j] = if joint.name.contains("ankle") { 40.0 } else { 5.0 };
+                params.damping_scales[j] = 3.0;
+            }
+        }
+        params
+    }
+
     /// Checks lengths against the model and ranges; the error names the field.
     pub fn validate(&self, model: &RobotModel) -> Result<(), SimError> {
         let err = |field, message: String| Err(SimError::Params { field, message });

@@ -73,8 +73,6 @@ pub struct RobotSim {
     torque_offsets: Vec<f64>,
     body_colliders: Vec<Vec<ColliderHandle>>,
     body_reach: Vec<Real>,
-    /// Whether each body's colliders are paired with the ground now ([`GroundPairs::NearGround`]).
-    ground_paired: Vec<bool>,
 }
 
 impl RobotSim {
@@ -130,7 +128,6 @@ impl RobotSim {
             q_before: vec![0.0; n],
             qd_before: vec![0.0; n],
             torque_offsets: vec![0.0; n],
-            ground_paired: vec![true; body_colliders.len()],
             body_colliders,
             body_reach,
         };
@@ -190,14 +187,18 @@ impl RobotSim {
         }
         let dt = self.config.dt as Real;
         for (body, &handle) in self.bodies.iter().enumerate() {
+            let colliders = &self.body_colliders[body];
+            let Some(&first) = colliders.first() else {
+                continue;
+            };
             let rb = &self.world.bodies[handle];
             let reach = self.body_reach[body];
             let descent = ((-rb.linvel().z).max(0.0) + rb.angvel().length() * reach) * dt;
             let near = rb.translation().z - reach - descent < GROUND_PAIR_MARGIN as Real;
-            if near != self.ground_paired[body] {
-                self.ground_paired[body] = near;
+            // Read before writing: a mutable access marks the collider modified for the broad phase.
+            if build::touches_ground(self.world.colliders[first].collision_groups()) != near {
                 let groups = build::robot_groups(&self.config, near);
-                for &collider in &self.body_colliders[body] {
+                for &collider in colliders {
                     self.world.colliders[collider].set_collision_groups(groups);
                 }
             }
@@ -398,7 +399,6 @@ impl Simulator for RobotSim {
         self.multibody = built.multibody;
         self.links = built.links;
         self.dofs = built.dofs;
-        self.ground_paired = vec![true; built.body_colliders.len()];
         self.body_colliders = built.body_colliders;
         self.body_reach = built.body_reach;
         self.update_motors();

@@ -6,7 +6,7 @@ use hover_actor::sim::{Actuator, GroundPairs, LimitRows, PhysicsParams, RobotSim
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 
-use crate::sim_support::{build, engines, standing_params};
+use crate::sim_support::{build, engines};
 
 fn state_bits(state: &RobotState) -> Vec<u64> {
     let t = state.root.translation;
@@ -106,7 +106,7 @@ fn limit_rows_only_beyond_the_limit_step_bit_identically_to_rows_every_step() {
 fn ground_pairs_only_near_the_ground_step_bit_identically_to_every_pair() {
     // The upper body waves and the legs stand: only the feet come near the ground.
     let model = RobotModel::h1();
-    let params = standing_params(&model);
+    let params = PhysicsParams::fixed_target_standing(&model);
     let sim = |ground_pairs| {
         let config = SimConfig {
             ground_pairs,

@@ -7,7 +7,7 @@ use hover_core::math::{DQuat, DVec3, Pose};
 use hover_core::robot::{RobotModel, Shape};
 use hover_core::state::RobotState;
 
-use crate::sim_support::{build, engines, standing_params};
+use crate::sim_support::{build, engines};
 
 fn tilt(rotation: DQuat) -> f64 {
     (rotation * DVec3::Z).dot(DVec3::Z).clamp(-1.0, 1.0).acos()
@@ -42,7 +42,7 @@ fn stands_ten_seconds_on_fixed_default_targets() {
             engine,
             &RobotModel::h1(),
             &SimConfig::default(),
-            &standing_params(&RobotModel::h1()),
+            &PhysicsParams::fixed_target_standing(&RobotModel::h1()),
         ));
     }
 }

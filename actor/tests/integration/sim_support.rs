@@ -27,18 +27,3 @@ pub fn build(engine: Engine, model: &RobotModel, config: &SimConfig, params: &Ph
     };
     simulator(model, &config, params).unwrap_or_else(|e| panic!("{engine}: {e}"))
 }
-
-/// Fixed-target standing needs stiffer legs than the RL gains (a policy supplies the balance there):
-/// hips and knees ×5, damping ×3. The ankles need far more: their RL stiffness (20 N·m/rad) is a small
-/// fraction of the m·g·h ≈ 450 N·m/rad that holds a rigid inverted pendulum over the feet, and at ×15
-/// the robot leans onto its toes and falls within 3 s; ×40 (800 N·m/rad, still clamped to 40 N·m) holds.
-pub fn standing_params(model: &RobotModel) -> PhysicsParams {
-    let mut params = PhysicsParams::nominal(model);
-    for (j, joint) in model.joints.iter().enumerate() {
-        if joint.lower_body {
-            params.stiffness_scales[j] = if joint.name.contains("ankle") { 40.0 } else { 5.0 };
-            params.damping_scales[j] = 3.0;
-        }
-    }
-    params
-}
