@@ -134,6 +134,7 @@ pub(crate) struct Slot {
     /// The reference's joint positions one policy step ahead: the centre of the next targets when
     /// `ActionTargets::Reference`.
     next_reference_q: Vec<f64>,
+    /// The torque noise of each physics step of a policy step, one joint vector after another.
     torque_noise: Vec<f64>,
     torques: Vec<f64>,
     feet: FeetTracker,
@@ -151,8 +152,9 @@ pub(crate) struct Slot {
     pub timing: SlotTiming,
 }
 
-/// Time this environment spent stepping, in all and inside the physics engine (its steps, and the
-/// parameters and state it is given when an episode starts).
+/// Time this environment spent stepping, in all and inside the physics engine: every call into the
+/// simulator (its steps; the targets, torque offsets and pushes it is given, and the parameters and state
+/// when an episode starts; the state and contact forces read from it).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SlotTiming {
     pub total: Duration,
@@ -206,7 +208,7 @@ impl Slot {
             previous_targets: VecDeque::new(),
             targets: model.default_q(),
             next_reference_q: model.default_q(),
-            torque_noise: vec![0.0; n],
+            torque_noise: vec![0.0; shared.config.sim.decimation * n],
             torques: vec![0.0; n],
             feet: FeetTracker::new(model.feet.len()),
             foot_states: Vec::with_capacity(model.feet.len()),
@@ -272,13 +274,14 @@ impl Slot {
         self.torque_noise.fill(0.0);
         let engine_started = Instant::now();
         self.sim.set_physics_params(&params)?;
-        self.sim.set_joint_torque_offsets(&self.torque_noise)?;
+        self.sim
+            .set_joint_torque_offsets(&self.torque_noise[..model.num_joints()])?;
         // Setting the state keeps the world (and its contact cache) instead of rebuilding it: a rebuild per
         // episode costs more than the environment's whole per-step work, and the run stays deterministic.
         self.sim.set_state(&self.state)?;
         self.sim.read_state(&mut self.state);
         self.timing.physics += engine_started.elapsed();
-        self.keypoints = KeypointStates::from_state(model, &self.state);
+        self.update_body_frames(model);
         let mask = mask.unwrap_or_else(|| shared.masks.sample(&mut self.rng));
         let noise = &randomization.observation_noise;
         let next_push_s = randomization.push_interval_s;
@@ -373,23 +376,28 @@ impl Slot {
         }
 
         // Physics: the targets of `delay` physics steps ago act (the episode starts with the initial pose
-        // as every earlier target); torque noise is drawn for every physics step.
+        // as every earlier target); torque noise is drawn for every physics step, all drawn before the
+        // engine runs so that the engine's time is its own.
         let decimation = config.sim.decimation as u32;
         let delay = self.episode.randomization.control_delay_physics_steps(decimation);
         let noisy = self.episode.randomization.torque_noise_scale > 0.0;
+        if noisy {
+            for noise in self.torque_noise.chunks_exact_mut(model.num_joints()) {
+                self.episode
+                    .randomization
+                    .sample_torque_noise(model, &mut self.rng, noise);
+            }
+        }
         self.torques.fill(0.0);
         let physics_started = Instant::now();
-        for substep in 0..config.sim.decimation {
+        for (substep, noise) in (0..config.sim.decimation).zip(self.torque_noise.chunks_exact(model.num_joints())) {
             let targets = match delayed_targets_age(delay, substep as u32, decimation) as usize {
                 0 => &self.targets,
                 age => &self.previous_targets[age - 1],
             };
             self.sim.set_joint_targets(targets)?;
             if noisy {
-                self.episode
-                    .randomization
-                    .sample_torque_noise(model, &mut self.rng, &mut self.torque_noise);
-                self.sim.set_joint_torque_offsets(&self.torque_noise)?;
+                self.sim.set_joint_torque_offsets(noise)?;
             }
             self.sim.step();
             for (sum, t) in self.torques.iter_mut().zip(self.sim.applied_torques()) {
@@ -405,6 +413,10 @@ impl Slot {
         self.episode.steps += 1;
         let control_dt = config.sim.control_dt();
         let episode_time = f64::from(self.episode.steps) * control_dt;
+        self.previous_qd.copy_from_slice(&self.state.qd);
+        // What the engine is told and asked after its steps: a due push, the state; after them, the body
+        // frames and the contact forces.
+        let engine_started = Instant::now();
         if let Some(at) = self.episode.next_push_s {
             if episode_time >= at {
                 let v = self.episode.randomization.sample_push(&mut self.rng);
@@ -417,27 +429,24 @@ impl Slot {
                 self.episode.next_push_s = self.episode.randomization.push_interval_s.map(|i| at + i);
             }
         }
-
-        self.previous_qd.copy_from_slice(&self.state.qd);
         self.sim.read_state(&mut self.state);
+        self.timing.physics += engine_started.elapsed();
         if !self.state.is_finite() {
             return Err(EnvError::NonFinite(format!(
                 "robot state of environment {}",
                 self.index
             )));
         }
-        // The body frames of the state, by the model's kinematics: the keypoints' and the feet's (what
-        // the engine's own body frames agree with to 1 mm, tested per engine), computed once.
-        let (poses, twists) = (&mut self.body_poses, &mut self.body_twists);
-        kinematics::body_poses_into(model, &self.state.root, &self.state.q, poses);
-        kinematics::body_twists_into(model, poses, self.state.root_twist, &self.state.qd, twists);
-        self.keypoints.set_from_body_frames(model, poses, twists);
+        self.update_body_frames(model);
+        let engine_started = Instant::now();
+        self.sim.ground_contact_forces(&mut self.body_forces);
+        self.timing.physics += engine_started.elapsed();
+        let (poses, twists) = (&self.body_poses, &self.body_twists);
         let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
         let motion_ended = motion_time > clip.duration() && !clip.looping;
         clip.sample_into(motion_time, &mut self.reference);
 
-        self.sim.ground_contact_forces(&mut self.body_forces);
         self.foot_states.clear();
         for &foot in &model.feet {
             self.foot_states.push(FootState {
@@ -503,17 +512,19 @@ impl Slot {
         if shared.masks.maybe_switch(&mut self.episode.mask, &mut self.rng) {
             self.episode.stats.mode_switches += 1;
         }
-        self.write_observations(shared)?;
-
         if end.done() {
-            self.output.final_critic.copy_from_slice(&self.output.critic);
+            // Of the state the episode ended in, only the critic's observation is seen (to bootstrap a
+            // truncated episode); the others are of the next episode's first state.
+            if shared.config.observations.critic {
+                self.write_critic(shared)?;
+                self.output.final_critic.copy_from_slice(&self.output.critic);
+            }
             let mut stats = self.episode.stats.clone();
             stats.finish(&end);
             self.output.finished = Some(stats);
             self.reset(shared)?;
-            self.write_observations(shared)?;
         }
-        Ok(())
+        self.write_observations(shared)
     }
 
     /// Replaces the episode's mask from now on and rewrites the observations with it (a scripted mode
@@ -522,6 +533,22 @@ impl Slot {
         self.episode.mask = mask;
         self.episode.stats.mode_switches += 1;
         self.write_observations(shared)
+    }
+
+    /// The body frames of the state, and the keypoints' from them, once per state into the slot's
+    /// buffers: the engine's own where it computes them anyway (MuJoCo, for its next step), else by the
+    /// model's kinematics (the two agree to rounding, tested per engine). Asking the engine is physics
+    /// time.
+    fn update_body_frames(&mut self, model: &RobotModel) {
+        let (poses, twists) = (&mut self.body_poses, &mut self.body_twists);
+        let engine_started = Instant::now();
+        let from_engine = self.sim.engine_body_frames_into(poses, twists);
+        self.timing.physics += engine_started.elapsed();
+        if !from_engine {
+            kinematics::body_poses_into(model, &self.state.root, &self.state.q, poses);
+            kinematics::body_twists_into(model, poses, self.state.root_twist, &self.state.qd, twists);
+        }
+        self.keypoints.set_from_body_frames(model, poses, twists);
     }
 
     /// Writes the observations of the current state (and reference) into the outputs.
@@ -555,18 +582,7 @@ impl Slot {
                 .write_teacher(&teacher_input, &mut self.output.teacher_alone)?;
         }
         if set.critic {
-            self.foot_forces.clear();
-            self.foot_forces
-                .extend(shared.model.feet.iter().map(|&f| self.body_forces[f]));
-            let privileged = PrivilegedInput {
-                randomization: &self.episode.randomization,
-                feet_contact_forces: &self.foot_forces,
-                robot_root: &root,
-                root_linear_velocity: self.state.root_twist.linear,
-            };
-            shared
-                .teacher
-                .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
+            self.write_critic(shared)?;
         }
         if set.student {
             let input = StudentInput {
@@ -583,6 +599,30 @@ impl Slot {
                 .apply(&mut self.output.student, &mut self.noise_rng)
                 .map_err(|e| EnvError::NonFinite(format!("student observation of environment {}: {e}", self.index)))?;
         }
+        Ok(())
+    }
+
+    /// Writes the critic observation (which holds the teacher's).
+    fn write_critic(&mut self, shared: &Shared) -> Result<(), EnvError> {
+        let root = self.state.root;
+        let teacher_input = TeacherInput {
+            robot_root: &root,
+            robot: self.keypoints.view(),
+            reference: KeypointView::of_reference(&self.reference),
+            last_action: &self.last_action,
+        };
+        self.foot_forces.clear();
+        self.foot_forces
+            .extend(shared.model.feet.iter().map(|&f| self.body_forces[f]));
+        let privileged = PrivilegedInput {
+            randomization: &self.episode.randomization,
+            feet_contact_forces: &self.foot_forces,
+            robot_root: &root,
+            root_linear_velocity: self.state.root_twist.linear,
+        };
+        shared
+            .teacher
+            .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
         Ok(())
     }
 

@@ -150,6 +150,14 @@ pub trait Simulator: Send {
     /// World twist of every body frame's origin.
     fn body_twists(&self) -> Vec<Twist>;
 
+    /// Writes [`body_poses`](Self::body_poses) and [`body_twists`](Self::body_twists) of the current
+    /// state from the engine's own kinematics where the engine computes them anyway for its next step,
+    /// and returns `true`; returns `false`, leaving both untouched, where the caller had better compute
+    /// them by the model's kinematics (`hover_core::kinematics`) from the state.
+    fn engine_body_frames_into(&mut self, _poses: &mut Vec<Pose>, _twists: &mut Vec<Twist>) -> bool {
+        false
+    }
+
     /// The ground's contact force on every body during the last physics step (N, world frame), indexed
     /// like `RobotModel::bodies`; `out` is overwritten.
     fn ground_contact_forces(&self, out: &mut [DVec3]);

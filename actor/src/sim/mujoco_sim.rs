@@ -63,6 +63,17 @@ pub struct MujocoSim {
     qpos_before: Vec<f64>,
     qvel_before: Vec<f64>,
     warmstart_before: Vec<f64>,
+    /// Whether MuJoCo's position and velocity stage (`mj_step1`: kinematics, contacts, velocities) is of
+    /// the state in `data`. A step runs it for the state it starts from and then only the rest
+    /// (`mj_step2`), so that the stage run early for [`Simulator::engine_body_frames_into`] is not run
+    /// twice.
+    first_stage_current: bool,
+    /// The ground's contact force on each body in the last step and the bodies other than the feet it
+    /// touched, kept when the first stage of the next step replaces MuJoCo's contacts with those of the
+    /// new state (then `ground_contacts_kept`).
+    kept_ground_forces: Vec<DVec3>,
+    kept_non_foot_contacts: Vec<usize>,
+    ground_contacts_kept: bool,
 }
 
 impl MujocoSim {
@@ -126,6 +137,10 @@ impl MujocoSim {
             qpos_before: vec![0.0; nq],
             qvel_before: vec![0.0; nv],
             warmstart_before: vec![0.0; nv],
+            first_stage_current: false,
+            kept_ground_forces: vec![DVec3::ZERO; model.bodies.len()],
+            kept_non_foot_contacts: Vec::new(),
+            ground_contacts_kept: false,
         };
         sim.write_params();
         sim.write_ctrl();
@@ -157,6 +172,7 @@ impl MujocoSim {
         for friction in mj.geom_friction_mut() {
             friction[0] = self.params.friction;
         }
+        self.first_stage_current = false;
     }
 
     /// Writes each actuator's gains, bound and target for the coming step.
@@ -193,28 +209,28 @@ impl MujocoSim {
     /// [`Simulator::set_state`] or [`Simulator::reset`], the current state): what holds the generated
     /// MJCF's frames to the model's.
     pub fn mujoco_body_frames(&self) -> (Vec<Pose>, Vec<Twist>) {
-        let (xpos, xquat) = (self.data.xpos(), self.data.xquat());
-        let poses = self
-            .body_ids
-            .iter()
-            .map(|&id| {
-                let (p, q) = (xpos[id], xquat[id]);
-                Pose::new(DVec3::new(p[0], p[1], p[2]), DQuat::from_xyzw(q[1], q[2], q[3], q[0]))
-            })
-            .collect();
-        let twists = self
-            .body_ids
-            .iter()
-            .map(|&id| {
-                // Angular then linear, at the body's origin, world-aligned.
-                let v = self.data.object_velocity(MjtObjBase::mjOBJ_XBODY, id, false);
-                Twist {
-                    linear: DVec3::new(v[3], v[4], v[5]),
-                    angular: DVec3::new(v[0], v[1], v[2]),
-                }
-            })
-            .collect();
+        let (mut poses, mut twists) = (Vec::new(), Vec::new());
+        self.write_mujoco_body_frames(&mut poses, &mut twists);
         (poses, twists)
+    }
+
+    /// [`mujoco_body_frames`](Self::mujoco_body_frames) into the given buffers.
+    fn write_mujoco_body_frames(&self, poses: &mut Vec<Pose>, twists: &mut Vec<Twist>) {
+        let (xpos, xquat) = (self.data.xpos(), self.data.xquat());
+        poses.clear();
+        poses.extend(self.body_ids.iter().map(|&id| {
+            let (p, q) = (xpos[id], xquat[id]);
+            Pose::new(DVec3::new(p[0], p[1], p[2]), DQuat::from_xyzw(q[1], q[2], q[3], q[0]))
+        }));
+        twists.clear();
+        twists.extend(self.body_ids.iter().map(|&id| {
+            // Angular then linear, at the body's origin, world-aligned.
+            let v = self.data.object_velocity(MjtObjBase::mjOBJ_XBODY, id, false);
+            Twist {
+                linear: DVec3::new(v[3], v[4], v[5]),
+                angular: DVec3::new(v[0], v[1], v[2]),
+            }
+        }));
     }
 
     fn root_rotation(&self) -> DQuat {
@@ -324,6 +340,8 @@ impl Simulator for MujocoSim {
         self.torques.fill(0.0);
         // Contacts and derived quantities of the new state, as a step would see them.
         self.data.forward();
+        self.first_stage_current = true;
+        self.ground_contacts_kept = false;
         Ok(())
     }
 
@@ -381,8 +399,14 @@ impl Simulator for MujocoSim {
 
     fn step(&mut self) {
         self.save_step_start();
+        // `mj_step` in its two stages, the first skipped where it already ran for this state.
+        if !self.first_stage_current {
+            self.data.step1();
+        }
+        self.first_stage_current = false;
+        self.ground_contacts_kept = false;
         loop {
-            self.data.step();
+            self.data.step2();
             self.update_torques();
             let mut over = false;
             for (j, joint) in self.model.joints.iter().enumerate() {
@@ -400,6 +424,7 @@ impl Simulator for MujocoSim {
             self.retaken_steps += 1;
             self.restore_step_start();
             self.write_ctrl();
+            self.data.step1();
         }
         if self.held.iter().any(|&h| h != 0.0) {
             self.held.fill(0.0);
@@ -426,8 +451,29 @@ impl Simulator for MujocoSim {
         kinematics::body_twists(&self.model, &poses, state.root_twist, &state.qd)
     }
 
+    fn engine_body_frames_into(&mut self, poses: &mut Vec<Pose>, twists: &mut Vec<Twist>) -> bool {
+        if !self.first_stage_current {
+            // The first stage replaces the last step's contacts with the new state's.
+            let mut kept = std::mem::take(&mut self.kept_ground_forces);
+            self.ground_contact_forces(&mut kept);
+            self.kept_ground_forces = kept;
+            self.kept_non_foot_contacts = self.non_foot_ground_contacts();
+            self.ground_contacts_kept = true;
+            self.data.step1();
+            self.first_stage_current = true;
+        }
+        self.write_mujoco_body_frames(poses, twists);
+        true
+    }
+
     fn ground_contact_forces(&self, out: &mut [DVec3]) {
         out.fill(DVec3::ZERO);
+        if self.ground_contacts_kept {
+            for (slot, kept) in out.iter_mut().zip(&self.kept_ground_forces) {
+                *slot = *kept;
+            }
+            return;
+        }
         let contacts = self.data.contact();
         self.for_each_ground_contact(|index, body| {
             let contact = &contacts[index];
@@ -450,6 +496,9 @@ impl Simulator for MujocoSim {
     }
 
     fn non_foot_ground_contacts(&self) -> Vec<usize> {
+        if self.ground_contacts_kept {
+            return self.kept_non_foot_contacts.clone();
+        }
         let mut touching = Vec::new();
         self.for_each_ground_contact(|_, body| {
             if !self.model.feet.contains(&body) && !touching.contains(&body) {
@@ -465,6 +514,7 @@ impl Simulator for MujocoSim {
         let qvel = self.data.qvel_mut();
         qvel[0] = v.x;
         qvel[1] = v.y;
+        self.first_stage_current = false;
         Ok(())
     }
 
@@ -474,6 +524,7 @@ impl Simulator for MujocoSim {
         qvel[0] += dv.x;
         qvel[1] += dv.y;
         qvel[2] += dv.z;
+        self.first_stage_current = false;
         Ok(())
     }
 }

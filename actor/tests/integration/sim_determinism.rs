@@ -1,8 +1,10 @@
 //! Determinism contracts: the same state and actions give bit-identical trajectories, a reset
 //! simulator steps exactly as a fresh one, and leaving out the limit rows that cannot push, or the
-//! ground's pairs with the bodies far from it, changes nothing.
+//! ground's pairs with the bodies far from it, or asking the engine for its body frames, changes
+//! nothing.
 
 use hover_actor::sim::{Actuator, GroundPairs, LimitRows, PhysicsParams, RobotSim, SimConfig, Simulator};
+use hover_core::math::DVec3;
 use hover_core::robot::RobotModel;
 use hover_core::state::RobotState;
 
@@ -138,5 +140,46 @@ fn ground_pairs_only_near_the_ground_step_bit_identically_to_every_pair() {
         assert_eq!(state_bits(&near.state()), state_bits(&always.state()), "step {step}");
         assert_eq!(near.applied_torques(), always.applied_torques(), "step {step}");
         assert_eq!(near.foot_contact_forces(), always.foot_contact_forces(), "step {step}");
+    }
+}
+
+#[test]
+fn asking_the_engine_for_its_body_frames_changes_no_step() {
+    // MuJoCo answers by running the first stage of its next step early and keeping the last step's
+    // contacts: neither the trajectory nor what is read of the step may notice.
+    let model = RobotModel::h1();
+    let params = PhysicsParams::nominal(&model);
+    for engine in engines("asking_the_engine_for_its_body_frames_changes_no_step") {
+        let mut asked = build(engine, &model, &SimConfig::default(), &params);
+        let mut unasked = build(engine, &model, &SimConfig::default(), &params);
+        let (mut poses, mut twists) = (Vec::new(), Vec::new());
+        let mut forces = [
+            vec![DVec3::ZERO; model.bodies.len()],
+            vec![DVec3::ZERO; model.bodies.len()],
+        ];
+        for step in 0..150 {
+            for sim in [&mut asked, &mut unasked] {
+                sim.step_control(&targets(&model, step)).unwrap();
+                if step == 60 {
+                    sim.apply_root_push(DVec3::new(0.8, -0.3, 0.0)).unwrap();
+                }
+            }
+            asked.engine_body_frames_into(&mut poses, &mut twists);
+            if step % 2 == 0 {
+                // Asked twice: the second answer runs nothing.
+                asked.engine_body_frames_into(&mut poses, &mut twists);
+            }
+            let at = format!("{engine}, step {step}");
+            assert_eq!(state_bits(&asked.state()), state_bits(&unasked.state()), "{at}");
+            assert_eq!(asked.applied_torques(), unasked.applied_torques(), "{at}");
+            asked.ground_contact_forces(&mut forces[0]);
+            unasked.ground_contact_forces(&mut forces[1]);
+            assert_eq!(forces[0], forces[1], "{at}");
+            assert_eq!(
+                asked.non_foot_ground_contacts(),
+                unasked.non_foot_ground_contacts(),
+                "{at}"
+            );
+        }
     }
 }

@@ -113,6 +113,54 @@ fn mujoco_body_frames_match_core_kinematics() {
     }
 }
 
+#[test]
+fn engine_body_frames_are_the_models_kinematics_of_the_stepped_state() {
+    let model = RobotModel::h1();
+    let params = PhysicsParams::nominal(&model);
+    for engine in engines("engine_body_frames_are_the_models_kinematics_of_the_stepped_state") {
+        let mut sim = build(engine, &model, &SimConfig::default(), &params);
+        let (mut poses, mut twists) = (Vec::new(), Vec::new());
+        for step in 0..60 {
+            let targets: Vec<f64> = model
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(j, joint)| joint.default_position + 0.3 * (0.1 * step as f64 + j as f64).sin())
+                .collect();
+            sim.step_control(&targets).unwrap();
+            if step == 30 {
+                sim.apply_root_push(DVec3::new(0.5, 0.2, 0.0)).unwrap();
+            }
+            if !sim.engine_body_frames_into(&mut poses, &mut twists) {
+                assert!(
+                    poses.is_empty() && twists.is_empty(),
+                    "{engine}: frames written and refused"
+                );
+                continue;
+            }
+            let state = sim.state();
+            let expected = kinematics::body_poses(&model, &state.root, &state.q);
+            let expected_twists = kinematics::body_twists(&model, &expected, state.root_twist, &state.qd);
+            for (b, body) in model.bodies.iter().enumerate() {
+                let errors = [
+                    (poses[b].translation - expected[b].translation).length(),
+                    // Components, not the angle: an arccosine near 1 cannot resolve below 1e-8 rad.
+                    (poses[b].rotation - expected[b].rotation)
+                        .length()
+                        .min((poses[b].rotation + expected[b].rotation).length()),
+                    (twists[b].linear - expected_twists[b].linear).length(),
+                    (twists[b].angular - expected_twists[b].angular).length(),
+                ];
+                assert!(
+                    errors.iter().all(|e| *e < 1e-9),
+                    "{engine}, step {step}, {}: position, rotation (quaternion), linear and angular velocity off by {errors:?}",
+                    body.name
+                );
+            }
+        }
+    }
+}
+
 fn poses_match(model: &RobotModel, state: &RobotState, poses: &[Pose], twists: &[Twist]) {
     {
         let expected = kinematics::body_poses(model, &state.root, &state.q);

@@ -10,9 +10,11 @@ pub struct ProprioHistory {
     proprio_len: usize,
     action_len: usize,
     capacity: usize,
+    /// The ring runs backwards: a push writes the slot before the newest, so reading the slots up from
+    /// the newest (wrapping once) gives the frames newest first in at most two contiguous copies.
     data: Vec<f32>,
-    /// Index of the slot the next push writes (the oldest frame).
-    next: usize,
+    /// Index of the slot holding the newest frame.
+    newest: usize,
 }
 
 impl ProprioHistory {
@@ -23,7 +25,7 @@ impl ProprioHistory {
             action_len,
             capacity,
             data: vec![0.0; capacity * (proprio_len + action_len)],
-            next: 0,
+            newest: 0,
         }
     }
 
@@ -43,7 +45,7 @@ impl ProprioHistory {
     /// Forgets every frame (all zeros).
     pub fn clear(&mut self) {
         self.data.fill(0.0);
-        self.next = 0;
+        self.newest = 0;
     }
 
     /// Fills every slot with one frame, e.g. the initial state and a zero action at an episode's start.
@@ -52,7 +54,7 @@ impl ProprioHistory {
         for slot in 0..self.capacity {
             self.write_slot(slot, proprio, action);
         }
-        self.next = 0;
+        self.newest = 0;
         Ok(())
     }
 
@@ -62,8 +64,8 @@ impl ProprioHistory {
         if self.capacity == 0 {
             return Ok(());
         }
-        self.write_slot(self.next, proprio, action);
-        self.next = (self.next + 1) % self.capacity;
+        self.newest = (self.newest + self.capacity - 1) % self.capacity;
+        self.write_slot(self.newest, proprio, action);
         Ok(())
     }
 
@@ -72,7 +74,7 @@ impl ProprioHistory {
         if age >= self.capacity {
             return None;
         }
-        let slot = (self.next + self.capacity - 1 - age) % self.capacity;
+        let slot = (self.newest + age) % self.capacity;
         let len = self.frame_len();
         Some(&self.data[slot * len..(slot + 1) * len])
     }
@@ -80,12 +82,11 @@ impl ProprioHistory {
     /// Writes the frames newest first into `out` (length [`Self::flat_len`]).
     pub fn write_newest_first(&self, out: &mut [f32]) -> Result<(), ValidationError> {
         check_len("history output", self.flat_len(), out.len())?;
-        let len = self.frame_len();
-        for (age, dst) in out.chunks_exact_mut(len.max(1)).enumerate().take(self.capacity) {
-            if let Some(frame) = self.frame(age) {
-                dst.copy_from_slice(frame);
-            }
-        }
+        // Slots `newest..` hold the newest frames in order, slots `..newest` the oldest.
+        let (oldest, newest) = self.data.split_at(self.newest * self.frame_len());
+        let (first, rest) = out.split_at_mut(newest.len());
+        first.copy_from_slice(newest);
+        rest.copy_from_slice(oldest);
         Ok(())
     }
 

@@ -209,6 +209,22 @@ fn history_shifts_newest_first_and_wraps() {
 }
 
 #[test]
+fn history_written_newest_first_is_its_frames_by_age_at_every_ring_position() {
+    let mut h = ProprioHistory::new(4, 2, 1);
+    let mut out = vec![0.0f32; h.flat_len()];
+    for i in 1..=9 {
+        let v = i as f32;
+        h.push(&[v, 2.0 * v], &[-v]).unwrap();
+        h.write_newest_first(&mut out).unwrap();
+        let by_age: Vec<f32> = (0..h.capacity())
+            .flat_map(|age| h.frame(age).unwrap().to_vec())
+            .collect();
+        assert_eq!(out, by_age, "after {i} pushes");
+        assert_eq!(&out[..3], &[v, 2.0 * v, -v]);
+    }
+}
+
+#[test]
 fn history_refuses_a_non_finite_frame_and_keeps_its_frames() {
     // The student's writer checks only the slices before the history, on the strength of this refusal.
     let mut h = ProprioHistory::new(2, 2, 1);

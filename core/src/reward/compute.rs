@@ -72,6 +72,9 @@ pub struct RewardFunction {
     lower_keypoints: Vec<bool>,
     vr_keypoints: Vec<usize>,
     num_feet: usize,
+    /// Each term's weight, by [`RewardTerm::index`], and whether the penalty scale applies to it.
+    weights: [f64; NUM_REWARD_TERMS],
+    penalty_scaled: [bool; NUM_REWARD_TERMS],
 }
 
 impl RewardFunction {
@@ -119,6 +122,8 @@ impl RewardFunction {
             lower_keypoints: model.keypoints.iter().map(|k| k.lower_body).collect(),
             vr_keypoints,
             num_feet: model.feet.len(),
+            weights: RewardTerm::ALL.map(|t| config.weights.get(t)),
+            penalty_scaled: RewardTerm::ALL.map(|t| t.group() != RewardGroup::Task),
         })
     }
 
@@ -133,12 +138,9 @@ impl RewardFunction {
         let raw = self.raw_terms(input);
         let mut weighted = [0.0; NUM_REWARD_TERMS];
         let dt_factor = if self.config.scale_by_dt { input.dt } else { 1.0 };
-        for term in RewardTerm::ALL {
-            let group_scale = match term.group() {
-                RewardGroup::Task => 1.0,
-                RewardGroup::Penalty | RewardGroup::Regularization => penalty_scale,
-            };
-            weighted[term.index()] = self.config.weights.get(term) * raw[term.index()] * group_scale * dt_factor;
+        for (i, w) in weighted.iter_mut().enumerate() {
+            let group_scale = if self.penalty_scaled[i] { penalty_scale } else { 1.0 };
+            *w = self.weights[i] * raw[i] * group_scale * dt_factor;
         }
         if let Some(term) = RewardTerm::ALL.into_iter().find(|t| !weighted[t.index()].is_finite()) {
             return Err(ValidationError::invalid(
