@@ -1,5 +1,6 @@
 //! The HOVER domain, shared by every process: no physics engine, no libtorch, no I/O in hot paths.
 
+pub mod cache;
 pub mod command;
 pub mod durable;
 pub mod file_names;

@@ -103,6 +103,43 @@ pub fn heading_inverse(q: DQuat) -> DQuat {
     DQuat::from_rotation_z(-yaw(q))
 }
 
+/// The turn into the heading frame of a rotation (what [`heading_inverse`] does to a vector), from the
+/// cosine and sine of its yaw, which the forward axis gives without trigonometry: the observations turn
+/// some 190 vectors a step by it, and a turn about the vertical axis leaves each one's height alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadingTurn {
+    cos: f64,
+    sin: f64,
+}
+
+impl HeadingTurn {
+    pub fn of(q: DQuat) -> HeadingTurn {
+        let forward = q * DVec3::X;
+        let length = (forward.x * forward.x + forward.y * forward.y).sqrt();
+        if length > 0.0 {
+            HeadingTurn {
+                cos: forward.x / length,
+                sin: forward.y / length,
+            }
+        } else {
+            // Facing straight up or down: the yaw is taken as zero, as `yaw` does.
+            HeadingTurn { cos: 1.0, sin: 0.0 }
+        }
+    }
+
+    /// `v` in the heading frame.
+    pub fn apply(self, v: DVec3) -> DVec3 {
+        DVec3::new(self.cos * v.x + self.sin * v.y, self.cos * v.y - self.sin * v.x, v.z)
+    }
+
+    /// The tan-norm of the rotation `heading_inverse · q`.
+    pub fn tan_norm(self, q: DQuat) -> [f64; 6] {
+        let [ax, ay, az, bx, by, bz] = tan_norm(q);
+        let (a, b) = (self.apply(DVec3::new(ax, ay, az)), self.apply(DVec3::new(bx, by, bz)));
+        [a.x, a.y, a.z, b.x, b.y, b.z]
+    }
+}
+
 /// Wraps an angle into (-π, π].
 pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
@@ -205,6 +242,31 @@ mod tests {
         // A world vector pointing along the heading maps to +x.
         let v = heading_rotation(q) * DVec3::X;
         assert!((heading_inverse(q) * v - DVec3::X).length() < 1e-12);
+    }
+
+    #[test]
+    fn heading_turn_is_the_inverse_heading_rotation() {
+        for (roll, pitch, yaw) in [
+            (0.2, 0.1, 1.3),
+            (-0.4, 0.7, -2.9),
+            (0.0, 0.0, std::f64::consts::PI),
+            (1.1, -0.3, 0.0),
+        ] {
+            let q = quat_from_rpy(roll, pitch, yaw);
+            let (turn, inverse) = (HeadingTurn::of(q), heading_inverse(q));
+            for v in [DVec3::X, DVec3::new(0.3, -1.2, 0.8), DVec3::new(-5.0, 2.0, -0.1)] {
+                assert!(
+                    (turn.apply(v) - inverse * v).length() < 1e-12,
+                    "{roll} {pitch} {yaw}: {v}"
+                );
+            }
+            let r = quat_from_rpy(0.5, -0.2, 0.9);
+            let (turned, expected) = (turn.tan_norm(r), tan_norm(inverse * r));
+            assert!(turned.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-12));
+        }
+        // Facing straight up, as `yaw` reads it: no turn.
+        let up = quat_from_rpy(0.0, -FRAC_PI_2, 0.0);
+        assert!((HeadingTurn::of(up).apply(DVec3::new(1.0, 2.0, 3.0)) - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-9);
     }
 
     #[test]

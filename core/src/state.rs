@@ -4,6 +4,7 @@
 use crate::kinematics::{self, Twist};
 use crate::math::{DQuat, DVec3, Pose};
 use crate::robot::RobotModel;
+use crate::validation::all_finite_f64;
 
 /// The generalised state of the floating-base robot.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,7 +34,8 @@ impl RobotState {
             && self.root.rotation.is_finite()
             && self.root_twist.linear.is_finite()
             && self.root_twist.angular.is_finite()
-            && self.q.iter().chain(&self.qd).all(|v| v.is_finite())
+            && all_finite_f64(&self.q)
+            && all_finite_f64(&self.qd)
     }
 }
 

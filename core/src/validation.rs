@@ -71,8 +71,17 @@ pub fn check_probability(field: &str, value: f64) -> Result<(), ValidationError>
     Ok(())
 }
 
+/// Whether every value is finite, by a fold without an early exit, which vectorises.
+pub fn all_finite_f64(values: &[f64]) -> bool {
+    values.iter().fold(true, |finite, v| finite & v.is_finite())
+}
+
 /// Errors on the first non-finite value, naming `field[index]`.
 pub fn check_all_finite(field: &str, values: &[f64]) -> Result<(), ValidationError> {
+    // The position is looked for only on failure.
+    if all_finite_f64(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(ValidationError::invalid(

@@ -375,6 +375,11 @@ impl Slot {
             *t = centre + scale * f64::from(*a);
         }
 
+        // The reference the step ends at is read after the physics steps, which evict it from the
+        // caches: its loads start now and overlap them.
+        let clip = &shared.library.clips()[self.episode.clip];
+        clip.prefetch(self.episode.start_time + f64::from(self.episode.steps + 1) * config.sim.control_dt());
+
         // Physics: the targets of `delay` physics steps ago act (the episode starts with the initial pose
         // as every earlier target); torque noise is drawn for every physics step, all drawn before the
         // engine runs so that the engine's time is its own.

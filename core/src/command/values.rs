@@ -9,7 +9,8 @@
 //!   of the reference root minus the robot's, and the reference root height. Angles are in (−π, π]
 //!   (the official code takes them modulo 2π, which makes a small negative roll about 2π).
 
-use crate::math::{heading_inverse, rpy_from_quat, wrap_angle, Pose};
+use crate::math::{rpy_from_quat, wrap_angle, yaw, HeadingTurn, Pose};
+use crate::obs::all_finite;
 use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
 
@@ -48,10 +49,10 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
     )?;
 
     let root = input.robot_root;
-    let heading_inv = heading_inverse(root.rotation);
+    let turn = HeadingTurn::of(root.rotation);
     let keypoints = &mut out[layout.keypoint_values()];
     for (dst, p) in keypoints.chunks_exact_mut(3).zip(&reference.keypoint_positions) {
-        let local = heading_inv * (*p - root.translation);
+        let local = turn.apply(*p - root.translation);
         dst.copy_from_slice(&[local.x as f32, local.y as f32, local.z as f32]);
     }
     for (dst, (r, q)) in out[layout.joint_values()]
@@ -62,14 +63,13 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
     }
     let velocity = reference.root.rotation.conjugate() * reference.root_twist.linear;
     let (roll, pitch, reference_yaw) = rpy_from_quat(reference.root.rotation);
-    let (_, _, robot_yaw) = rpy_from_quat(root.rotation);
     let root_terms = [
         velocity.x,
         velocity.y,
         velocity.z,
         roll,
         pitch,
-        wrap_angle(reference_yaw - robot_yaw),
+        wrap_angle(reference_yaw - yaw(root.rotation)),
         reference.root.translation.z,
     ];
     for (dst, v) in out[layout.root_values()].iter_mut().zip(root_terms) {
@@ -80,6 +80,10 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
 
 /// Errors on the first element with a non-finite value, naming it.
 fn check_finite_command(layout: &CommandLayout, values: &[f32]) -> Result<(), ValidationError> {
+    // One pass that vectorises; the element is looked for only on failure.
+    if all_finite(values) {
+        return Ok(());
+    }
     for e in &layout.elements {
         let v = &values[e.value_start..e.value_start + e.value_len];
         if let Some(x) = v.iter().find(|x| !x.is_finite()) {

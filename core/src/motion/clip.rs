@@ -3,6 +3,7 @@
 //! smoothed finite differences), and sampling at any time by interpolation.
 
 use super::MotionError;
+use crate::cache::prefetch;
 use crate::kinematics::{self, Twist};
 use crate::math::{angular_velocity_between, slerp_near, DQuat, DVec3, Pose};
 use crate::robot::RobotModel;
@@ -226,6 +227,26 @@ impl MotionClip {
             &self.frames.joint_positions[i1],
             a,
         );
+    }
+
+    /// Starts loading what [`sample_into`](Self::sample_into) at `t` reads (see
+    /// [`crate::cache::prefetch`]).
+    pub fn prefetch(&self, t: f64) {
+        let (i0, i1, _) = self.bracket(t);
+        let k = self.num_keypoints;
+        for i in [i0, i1] {
+            let keypoints = i * k..(i + 1) * k;
+            prefetch(&self.keypoint_positions[keypoints.clone()]);
+            prefetch(&self.keypoint_rotations[keypoints.clone()]);
+            prefetch(&self.keypoint_velocities[keypoints.clone()]);
+            prefetch(&self.keypoint_angular_velocities[keypoints]);
+            prefetch(&self.frames.joint_positions[i]);
+            prefetch(&self.joint_velocities[i]);
+            prefetch(&self.frames.root_positions[i..=i]);
+            prefetch(&self.frames.root_rotations[i..=i]);
+            prefetch(&self.root_linear_velocities[i..=i]);
+            prefetch(&self.root_angular_velocities[i..=i]);
+        }
     }
 
     /// [`sample`](Self::sample) into an existing frame, reusing its allocations (the per-step path).

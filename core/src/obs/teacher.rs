@@ -31,7 +31,7 @@
 //! | root_height          | 1      | root z                                                   |
 //! | root_linear_velocity | 3      | root linear velocity in the root frame                   |
 
-use crate::math::{heading_inverse, heading_rotation, DMat3, DQuat, DVec3, Pose};
+use crate::math::{heading_rotation, DQuat, DVec3, HeadingTurn, Pose};
 use crate::randomization::EpisodeRandomization;
 use crate::robot::RobotModel;
 use crate::validation::{check_len, ValidationError};
@@ -144,40 +144,39 @@ impl TeacherLayout {
         let root = input.robot_root;
         let heading = heading_rotation(root.rotation);
         let inv = heading.conjugate();
-        // Vectors turn by the matrix: about half the arithmetic of a quaternion rotation, 160 per observation.
-        let inv_matrix = DMat3::from_quat(inv);
+        let turn = HeadingTurn::of(root.rotation);
         let robot = &input.robot;
         let reference = &input.reference;
         let mut c = Cursor::new(out);
         for p in &robot.positions[1..] {
-            c.vec3(inv_matrix * (*p - root.translation));
+            c.vec3(turn.apply(*p - root.translation));
         }
         for q in robot.rotations {
-            c.tan_norm(inv * *q);
+            c.put(&turn.tan_norm(*q));
         }
         for v in robot.linear_velocities {
-            c.vec3(inv_matrix * *v);
+            c.vec3(turn.apply(*v));
         }
         for w in robot.angular_velocities {
-            c.vec3(inv_matrix * *w);
+            c.vec3(turn.apply(*w));
         }
         for (r, p) in reference.positions.iter().zip(robot.positions) {
-            c.vec3(inv_matrix * (*r - *p));
+            c.vec3(turn.apply(*r - *p));
         }
         for (r, q) in reference.rotations.iter().zip(robot.rotations) {
             c.tan_norm(relative_rotation_in_heading(inv, heading, *r, *q));
         }
         for (r, v) in reference.linear_velocities.iter().zip(robot.linear_velocities) {
-            c.vec3(inv_matrix * (*r - *v));
+            c.vec3(turn.apply(*r - *v));
         }
         for (r, w) in reference.angular_velocities.iter().zip(robot.angular_velocities) {
-            c.vec3(inv_matrix * (*r - *w));
+            c.vec3(turn.apply(*r - *w));
         }
         for r in reference.positions {
-            c.vec3(inv_matrix * (*r - root.translation));
+            c.vec3(turn.apply(*r - root.translation));
         }
         for r in reference.rotations {
-            c.tan_norm(inv * *r);
+            c.put(&turn.tan_norm(*r));
         }
         c.take(self.num_joints).copy_from_slice(input.last_action);
         debug_assert_eq!(c.position(), self.teacher.len());
@@ -204,7 +203,7 @@ impl TeacherLayout {
             privileged.feet_contact_forces.len(),
         )?;
         let root = privileged.robot_root;
-        let inv = heading_inverse(root.rotation);
+        let turn = HeadingTurn::of(root.rotation);
         let mut c = Cursor::new(rest);
         c.take(1)[0] = dr.friction_scale as f32;
         for (dst, s) in c.take(self.num_bodies).iter_mut().zip(&dr.mass_scales) {
@@ -220,7 +219,7 @@ impl TeacherLayout {
         c.take(1)[0] = dr.control_delay_steps as f32;
         c.take(1)[0] = dr.torque_noise_scale as f32;
         for f in privileged.feet_contact_forces {
-            c.vec3(inv * *f);
+            c.vec3(turn.apply(*f));
         }
         c.take(1)[0] = root.translation.z as f32;
         c.vec3(root.rotation.conjugate() * privileged.root_linear_velocity);

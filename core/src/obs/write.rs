@@ -42,6 +42,13 @@ impl<'a> Cursor<'a> {
         put_tan_norm(self.take(6), q);
     }
 
+    /// The next `values.len()` entries.
+    pub(crate) fn put(&mut self, values: &[f64]) {
+        for (dst, v) in self.take(values.len()).iter_mut().zip(values) {
+            *dst = *v as f32;
+        }
+    }
+
     pub(crate) fn position(&self) -> usize {
         self.at
     }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::math::{DQuat, DVec3};
-use crate::obs::{projected_gravity, KeypointView};
+use crate::obs::{all_finite, projected_gravity, KeypointView};
 use crate::robot::RobotModel;
 use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_all_finite, check_len, check_positive, ValidationError};
@@ -174,6 +174,9 @@ impl RewardFunction {
         check_all_finite("previous_qd", input.previous_qd)?;
         check_all_finite("torques", input.torques)?;
         for (field, a) in [("action", input.action), ("previous_action", input.previous_action)] {
+            if all_finite(a) {
+                continue;
+            }
             if let Some(i) = a.iter().position(|v| !v.is_finite()) {
                 return Err(ValidationError::invalid(format!("{field}[{i}]"), "is not finite"));
             }
