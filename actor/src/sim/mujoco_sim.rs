@@ -550,6 +550,14 @@ fn route_mujoco_messages() {
     ROUTED.call_once(|| unsafe { mujoco_rs::logging::set_log_handler(forward_message) });
 }
 
+/// Warnings and errors at their level; MuJoCo's information (the compile time of every model it loads,
+/// one per environment) as debug output.
 fn forward_message(message: &MjLogMessage) {
-    tracing::warn!(target: "mujoco", level = ?message.level(), "{}", message.subject());
+    match message.level() {
+        MjtLogLevel::mjLOG_DEBUG | MjtLogLevel::mjLOG_INFO => {
+            tracing::debug!(target: "mujoco", "{}", message.subject())
+        }
+        MjtLogLevel::mjLOG_WARNING => tracing::warn!(target: "mujoco", "{}", message.subject()),
+        MjtLogLevel::mjLOG_ERROR => tracing::error!(target: "mujoco", "{}", message.subject()),
+    }
 }
