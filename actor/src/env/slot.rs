@@ -154,7 +154,7 @@ pub(crate) struct Slot {
 
 /// Time this environment spent stepping, in all and inside the physics engine: every call into the
 /// simulator (its steps; the targets, torque offsets and pushes it is given, and the parameters and state
-/// when an episode starts; the state and contact forces read from it).
+/// when an episode starts; the state, body frames and contact forces read from it).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SlotTiming {
     pub total: Duration,
