@@ -161,6 +161,21 @@ pub struct SlotTiming {
     pub physics: Duration,
 }
 
+/// What the teacher observes of a state and its reference (the critic's observation holds it too).
+fn teacher_input<'a>(
+    state: &'a RobotState,
+    keypoints: &'a KeypointStates,
+    reference: &'a MotionFrame,
+    last_action: &'a [f32],
+) -> TeacherInput<'a> {
+    TeacherInput {
+        robot_root: &state.root,
+        robot: keypoints.view(),
+        reference: KeypointView::of_reference(reference),
+        last_action,
+    }
+}
+
 /// The seed of environment `index`'s generator: independent of how environments are spread on threads.
 fn slot_seed(seed: u64, index: usize) -> u64 {
     // SplitMix64 of (seed, index), so neighbouring environments get unrelated streams.
@@ -447,7 +462,6 @@ impl Slot {
         self.sim.ground_contact_forces(&mut self.body_forces);
         self.timing.physics += engine_started.elapsed();
         let (poses, twists) = (&self.body_poses, &self.body_twists);
-        let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
         let motion_ended = motion_time > clip.duration() && !clip.looping;
         clip.sample_into(motion_time, &mut self.reference);
@@ -574,17 +588,9 @@ impl Slot {
                 *dst = ((q - j.default_position) / scale) as f32;
             }
         }
-        let root = self.state.root;
-        let teacher_input = TeacherInput {
-            robot_root: &root,
-            robot: self.keypoints.view(),
-            reference: KeypointView::of_reference(&self.reference),
-            last_action: &self.last_action,
-        };
         if set.teacher && !set.critic {
-            shared
-                .teacher
-                .write_teacher(&teacher_input, &mut self.output.teacher_alone)?;
+            let input = teacher_input(&self.state, &self.keypoints, &self.reference, &self.last_action);
+            shared.teacher.write_teacher(&input, &mut self.output.teacher_alone)?;
         }
         if set.critic {
             self.write_critic(shared)?;
@@ -609,25 +615,19 @@ impl Slot {
 
     /// Writes the critic observation (which holds the teacher's).
     fn write_critic(&mut self, shared: &Shared) -> Result<(), EnvError> {
-        let root = self.state.root;
-        let teacher_input = TeacherInput {
-            robot_root: &root,
-            robot: self.keypoints.view(),
-            reference: KeypointView::of_reference(&self.reference),
-            last_action: &self.last_action,
-        };
+        let input = teacher_input(&self.state, &self.keypoints, &self.reference, &self.last_action);
         self.foot_forces.clear();
         self.foot_forces
             .extend(shared.model.feet.iter().map(|&f| self.body_forces[f]));
         let privileged = PrivilegedInput {
             randomization: &self.episode.randomization,
             feet_contact_forces: &self.foot_forces,
-            robot_root: &root,
+            robot_root: &self.state.root,
             root_linear_velocity: self.state.root_twist.linear,
         };
         shared
             .teacher
-            .write_critic(&teacher_input, &privileged, &mut self.output.critic)?;
+            .write_critic(&input, &privileged, &mut self.output.critic)?;
         Ok(())
     }
 
