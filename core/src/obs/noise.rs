@@ -30,13 +30,10 @@ impl ObsNoise {
     pub fn new(layout: &ObsLayout, scales: &BTreeMap<String, f64>) -> Result<ObsNoise, ValidationError> {
         let mut ranges = Vec::new();
         for (name, &scale) in scales {
-            // Built only for an error: every episode start draws its noise through here.
-            let field = || format!("randomization.observation_noise.scales.{name}");
-            if !scale.is_finite() || scale < 0.0 {
-                check_non_negative(&field(), scale)?;
-            }
+            let field = format!("randomization.observation_noise.scales.{name}");
+            check_non_negative(&field, scale)?;
             let range = layout.range(name).ok_or_else(|| {
-                ValidationError::invalid(field(), format!("layout '{}' has no slice '{name}'", layout.name))
+                ValidationError::invalid(&field, format!("layout '{}' has no slice '{name}'", layout.name))
             })?;
             if scale > 0.0 {
                 ranges.push((name.clone(), range, scale as f32));

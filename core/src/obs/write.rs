@@ -9,13 +9,6 @@ pub(crate) fn put_vec3(out: &mut [f32], v: DVec3) {
     out[2] = v.z as f32;
 }
 
-/// Writes the tan-norm (6 numbers) of `q` into `out[..6]`.
-pub(crate) fn put_tan_norm(out: &mut [f32], q: DQuat) {
-    for (dst, v) in out.iter_mut().zip(tan_norm(q)) {
-        *dst = v as f32;
-    }
-}
-
 /// A cursor that fills a buffer slice by slice.
 pub(crate) struct Cursor<'a> {
     out: &'a mut [f32],
@@ -38,8 +31,9 @@ impl<'a> Cursor<'a> {
         put_vec3(self.take(3), v);
     }
 
+    /// The tan-norm (6 numbers) of `q`.
     pub(crate) fn tan_norm(&mut self, q: DQuat) {
-        put_tan_norm(self.take(6), q);
+        self.put(&tan_norm(q));
     }
 
     /// The next `values.len()` entries.
