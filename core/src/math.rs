@@ -138,6 +138,45 @@ impl HeadingTurn {
         let (a, b) = (self.apply(DVec3::new(ax, ay, az)), self.apply(DVec3::new(bx, by, bz)));
         [a.x, a.y, a.z, b.x, b.y, b.z]
     }
+
+    /// The tan-norm of the rotation from `robot` to `reference`, `reference · robot⁻¹`, re-expressed in the
+    /// heading frame (`heading⁻¹ · reference · robot⁻¹ · heading`). Its columns are that rotation applied to
+    /// the heading's forward axis (cos, sin, 0) and to the vertical, then turned into the heading frame,
+    /// so the heading is never formed as a quaternion (which takes an arctangent, a sine and a cosine).
+    pub fn relative_tan_norm(self, reference: DQuat, robot: DQuat) -> [f64; 6] {
+        let DQuat { x, y, z, w } = reference * robot.conjugate();
+        let x_axis = DVec3::new(
+            w * w + x * x - y * y - z * z,
+            2.0 * (x * y + w * z),
+            2.0 * (x * z - w * y),
+        );
+        let y_axis = DVec3::new(
+            2.0 * (x * y - w * z),
+            w * w - x * x + y * y - z * z,
+            2.0 * (y * z + w * x),
+        );
+        let z_axis = DVec3::new(
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            w * w - x * x - y * y + z * z,
+        );
+        let a = self.apply(self.cos * x_axis + self.sin * y_axis);
+        let b = self.apply(z_axis);
+        [a.x, a.y, a.z, b.x, b.y, b.z]
+    }
+
+    /// The yaw of `q` in the heading frame, in (−π, π]: `q`'s yaw minus the heading's, wrapped, by one
+    /// arctangent of `q`'s turned forward axis.
+    pub fn relative_yaw(self, q: DQuat) -> f64 {
+        let forward = self.apply(q * DVec3::X);
+        let angle = forward.y.atan2(forward.x);
+        // The arctangent gives −π for an axis straight behind with a negative zero across.
+        if angle <= -std::f64::consts::PI {
+            angle + std::f64::consts::TAU
+        } else {
+            angle
+        }
+    }
 }
 
 /// Wraps an angle into (-π, π].
@@ -267,6 +306,67 @@ mod tests {
         // Facing straight up, as `yaw` reads it: no turn.
         let up = quat_from_rpy(0.0, -FRAC_PI_2, 0.0);
         assert!((HeadingTurn::of(up).apply(DVec3::new(1.0, 2.0, 3.0)) - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-9);
+    }
+
+    /// Robot roots turned every way, each against references turned every way, the yaws ±π included.
+    fn root_and_reference_rotations() -> Vec<(DQuat, DQuat)> {
+        let angles = [
+            -std::f64::consts::PI,
+            -2.9,
+            -1.3,
+            -0.4,
+            0.0,
+            0.2,
+            1.1,
+            2.6,
+            std::f64::consts::PI,
+        ];
+        let mut pairs = Vec::new();
+        for (i, &yaw) in angles.iter().enumerate() {
+            let root = quat_from_rpy(0.3 * angles[(i + 3) % 9] / 3.2, -0.2 * angles[(i + 5) % 9], yaw);
+            for (j, &reference_yaw) in angles.iter().enumerate() {
+                pairs.push((
+                    root,
+                    quat_from_rpy(0.4 * angles[(j + 2) % 9], 0.1 * angles[(j + 7) % 9], reference_yaw),
+                ));
+            }
+        }
+        pairs
+    }
+
+    #[test]
+    fn relative_tan_norm_is_the_relative_rotation_in_the_heading_frame() {
+        for (root, reference) in root_and_reference_rotations() {
+            let robot = root * quat_from_rpy(0.7, -0.5, 0.25);
+            let expected = tan_norm(heading_inverse(root) * (reference * robot.conjugate()) * heading_rotation(root));
+            let turned = HeadingTurn::of(root).relative_tan_norm(reference, robot);
+            assert!(
+                turned.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-12),
+                "{root} {reference}: {turned:?} against {expected:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn relative_yaw_is_the_wrapped_difference_of_the_yaws() {
+        for (root, reference) in root_and_reference_rotations() {
+            let relative = HeadingTurn::of(root).relative_yaw(reference);
+            let expected = wrap_angle(yaw(reference) - yaw(root));
+            assert!(
+                relative > -std::f64::consts::PI && relative <= std::f64::consts::PI,
+                "{relative}"
+            );
+            // Equal up to rounding, where a difference near ±π may land on either side of the wrap.
+            assert!(
+                wrap_angle(relative - expected).abs() < 1e-12,
+                "{root} {reference}: {relative} against {expected}"
+            );
+        }
+        // Straight behind, across the negative zero (where the arctangent alone gives −π): π.
+        let facing_back = HeadingTurn { cos: -1.0, sin: 0.0 };
+        let forward = facing_back.apply(DQuat::IDENTITY * DVec3::X);
+        assert_eq!(forward.y.atan2(forward.x), -std::f64::consts::PI, "{forward}");
+        assert_eq!(facing_back.relative_yaw(DQuat::IDENTITY), std::f64::consts::PI);
     }
 
     #[test]

@@ -150,6 +150,19 @@ pub(crate) struct Slot {
     randomization_strength: f64,
     pub output: SlotOutput,
     pub timing: SlotTiming,
+    half_step: HalfStep,
+}
+
+/// What the physics half of a step leaves for the other half.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum HalfStep {
+    /// No step begun.
+    None,
+    Stepped {
+        frames_from_engine: bool,
+    },
+    /// The action or the state reached was not finite: the step ends the episode.
+    NonFinite,
 }
 
 /// Time this environment spent stepping, in all and inside the physics engine: every call into the
@@ -235,6 +248,7 @@ impl Slot {
             randomization_strength: shared.initial_randomization_strength,
             output: SlotOutput::new(shared),
             timing: SlotTiming::default(),
+            half_step: HalfStep::None,
         };
         slot.reset(shared)?;
         slot.write_observations(shared)?;
@@ -295,8 +309,11 @@ impl Slot {
         // episode costs more than the environment's whole per-step work, and the run stays deterministic.
         self.sim.set_state(&self.state)?;
         self.sim.read_state(&mut self.state);
+        let from_engine = self
+            .sim
+            .engine_body_frames_into(&mut self.body_poses, &mut self.body_twists);
         self.timing.physics += engine_started.elapsed();
-        self.update_body_frames(model);
+        self.finish_body_frames(model, from_engine);
         let mask = mask.unwrap_or_else(|| shared.masks.sample(&mut self.rng));
         let noise = &randomization.observation_noise;
         let next_push_s = randomization.push_interval_s;
@@ -328,22 +345,41 @@ impl Slot {
         Ok(())
     }
 
-    /// Advances one policy step with `action`; writes the step's outputs and resets when the episode ends.
-    pub fn step(
+    /// The first half of a policy step with `action`: the physics steps and what is read from the engine
+    /// after them. [`finish_step`](Self::finish_step) completes it.
+    pub fn step_physics(
         &mut self,
         shared: &Shared,
         action: &[f32],
-        penalty_scale: f64,
         randomization_strength: f64,
     ) -> Result<(), EnvError> {
         let started = Instant::now();
         self.randomization_strength = randomization_strength;
         self.output.finished = None;
-        let result = self.advance(shared, action, penalty_scale);
-        let healthy = match result {
-            Ok(()) => self.outputs_finite(),
-            Err(EnvError::NonFinite(_)) => false,
+        self.half_step = match self.advance_physics(shared, action) {
+            Ok(frames_from_engine) => HalfStep::Stepped { frames_from_engine },
+            Err(EnvError::NonFinite(_)) => HalfStep::NonFinite,
             Err(e) => return Err(e),
+        };
+        self.timing.total += started.elapsed();
+        Ok(())
+    }
+
+    /// The second half of the policy step [`step_physics`](Self::step_physics) began: the reference,
+    /// termination, rewards and observations of the state reached; resets when the episode ends. Does
+    /// nothing where no step was begun.
+    pub fn finish_step(&mut self, shared: &Shared, penalty_scale: f64) -> Result<(), EnvError> {
+        let started = Instant::now();
+        let healthy = match std::mem::replace(&mut self.half_step, HalfStep::None) {
+            HalfStep::None => return Ok(()),
+            HalfStep::NonFinite => false,
+            HalfStep::Stepped { frames_from_engine } => {
+                match self.advance_task(shared, frames_from_engine, penalty_scale) {
+                    Ok(()) => self.outputs_finite(),
+                    Err(EnvError::NonFinite(_)) => false,
+                    Err(e) => return Err(e),
+                }
+            }
         };
         if !healthy {
             // Nothing of a non-finite step reaches a network: the step ends the episode with no reward
@@ -364,7 +400,9 @@ impl Slot {
         Ok(())
     }
 
-    fn advance(&mut self, shared: &Shared, action: &[f32], penalty_scale: f64) -> Result<(), EnvError> {
+    /// The physics steps of a policy step and the engine's reads after them; whether the engine wrote the
+    /// body frames.
+    fn advance_physics(&mut self, shared: &Shared, action: &[f32]) -> Result<bool, EnvError> {
         let model = &shared.model;
         let config = &shared.config;
         if let Some(i) = action.iter().position(|a| !a.is_finite()) {
@@ -390,11 +428,6 @@ impl Slot {
             *t = centre + scale * f64::from(*a);
         }
 
-        // The reference the step ends at is read after the physics steps, which evict it from the
-        // caches: its loads start now and overlap them.
-        let clip = &shared.library.clips()[self.episode.clip];
-        clip.prefetch(self.episode.start_time + f64::from(self.episode.steps + 1) * config.sim.control_dt());
-
         // Physics: the targets of `delay` physics steps ago act (the episode starts with the initial pose
         // as every earlier target); torque noise is drawn for every physics step, all drawn before the
         // engine runs so that the engine's time is its own.
@@ -408,7 +441,21 @@ impl Slot {
                     .sample_torque_noise(model, &mut self.rng, noise);
             }
         }
+        // The step's end, and a push due by then, drawn after the torque noise as the generator's order has it.
+        self.episode.steps += 1;
+        let control_dt = config.sim.control_dt();
+        let episode_time = f64::from(self.episode.steps) * control_dt;
+        let push = match self.episode.next_push_s {
+            Some(at) if episode_time >= at => {
+                let push = &config.randomization.push;
+                self.episode.distance_checked_from_step = self.episode.steps + push.distance_grace_steps;
+                self.episode.next_push_s = self.episode.randomization.push_interval_s.map(|i| at + i);
+                Some((push.mode, self.episode.randomization.sample_push(&mut self.rng)))
+            }
+            _ => None,
+        };
         self.torques.fill(0.0);
+        self.previous_qd.copy_from_slice(&self.state.qd);
         let physics_started = Instant::now();
         for (substep, noise) in (0..config.sim.decimation).zip(self.torque_noise.chunks_exact(model.num_joints())) {
             let targets = match delayed_targets_age(delay, substep as u32, decimation) as usize {
@@ -424,45 +471,46 @@ impl Slot {
                 *sum += t / config.sim.decimation as f64;
             }
         }
+
+        // What the engine is told and asked after its steps, in the same timed stretch: the push, then the
+        // state, the body frames where the engine has them, and the contact forces.
+        match push {
+            Some((PushMode::Set, v)) => self.sim.set_root_horizontal_velocity(v)?,
+            Some((PushMode::Add, v)) => self.sim.apply_root_push(v)?,
+            None => {}
+        }
+        self.sim.read_state(&mut self.state);
+        let from_engine = self
+            .sim
+            .engine_body_frames_into(&mut self.body_poses, &mut self.body_twists);
+        self.sim.ground_contact_forces(&mut self.body_forces);
         self.timing.physics += physics_started.elapsed();
         if let Some(mut oldest) = self.previous_targets.pop_back() {
             oldest.copy_from_slice(&self.targets);
             self.previous_targets.push_front(oldest);
         }
-
-        self.episode.steps += 1;
-        let control_dt = config.sim.control_dt();
-        let episode_time = f64::from(self.episode.steps) * control_dt;
-        self.previous_qd.copy_from_slice(&self.state.qd);
-        // What the engine is told and asked after its steps: a due push, the state; after them, the body
-        // frames and the contact forces.
-        let engine_started = Instant::now();
-        if let Some(at) = self.episode.next_push_s {
-            if episode_time >= at {
-                let v = self.episode.randomization.sample_push(&mut self.rng);
-                let push = &config.randomization.push;
-                match push.mode {
-                    PushMode::Set => self.sim.set_root_horizontal_velocity(v)?,
-                    PushMode::Add => self.sim.apply_root_push(v)?,
-                }
-                self.episode.distance_checked_from_step = self.episode.steps + push.distance_grace_steps;
-                self.episode.next_push_s = self.episode.randomization.push_interval_s.map(|i| at + i);
-            }
-        }
-        self.sim.read_state(&mut self.state);
-        self.timing.physics += engine_started.elapsed();
         if !self.state.is_finite() {
             return Err(EnvError::NonFinite(format!(
                 "robot state of environment {}",
                 self.index
             )));
         }
-        self.update_body_frames(model);
-        let engine_started = Instant::now();
-        self.sim.ground_contact_forces(&mut self.body_forces);
-        self.timing.physics += engine_started.elapsed();
-        let (poses, twists) = (&self.body_poses, &self.body_twists);
+        Ok(from_engine)
+    }
+
+    /// The rest of a policy step after its physics: the body frames and keypoints, the reference,
+    /// termination, rewards, the history and the observations.
+    fn advance_task(&mut self, shared: &Shared, frames_from_engine: bool, penalty_scale: f64) -> Result<(), EnvError> {
+        let model = &shared.model;
+        let config = &shared.config;
+        let control_dt = config.sim.control_dt();
+        let episode_time = f64::from(self.episode.steps) * control_dt;
+        let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
+        // The reference's loads start now and overlap the body frames' work.
+        clip.prefetch(motion_time);
+        self.finish_body_frames(model, frames_from_engine);
+        let (poses, twists) = (&self.body_poses, &self.body_twists);
         let motion_ended = motion_time > clip.duration() && !clip.looping;
         clip.sample_into(motion_time, &mut self.reference);
 
@@ -554,15 +602,12 @@ impl Slot {
         self.write_observations(shared)
     }
 
-    /// The body frames of the state, and the keypoints' from them, once per state into the slot's
-    /// buffers: the engine's own where it computes them anyway (MuJoCo, for its next step), else by the
-    /// model's kinematics (the two agree to rounding, tested per engine). Asking the engine is physics
-    /// time.
-    fn update_body_frames(&mut self, model: &RobotModel) {
+    /// Completes the body frames of the state, and computes the keypoints' from them, once per state in
+    /// the slot's buffers. The engine has written its own frames where it computes them anyway (MuJoCo,
+    /// for its next step; asked inside the engine's timed stretch); otherwise (`from_engine` false) they
+    /// come from the model's kinematics (the two agree to rounding, tested per engine).
+    fn finish_body_frames(&mut self, model: &RobotModel, from_engine: bool) {
         let (poses, twists) = (&mut self.body_poses, &mut self.body_twists);
-        let engine_started = Instant::now();
-        let from_engine = self.sim.engine_body_frames_into(poses, twists);
-        self.timing.physics += engine_started.elapsed();
         if !from_engine {
             kinematics::body_poses_into(model, &self.state.root, &self.state.q, poses);
             kinematics::body_twists_into(model, poses, self.state.root_twist, &self.state.qd, twists);

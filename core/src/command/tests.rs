@@ -139,6 +139,26 @@ fn masking_zeroes_exactly_the_masked_elements_values() {
 }
 
 #[test]
+fn masking_keeps_the_on_elements_values_and_zeroes_the_rest_in_every_mode() {
+    let layout = CommandLayout::new(&RobotModel::h1());
+    let values: Vec<f32> = (1..=layout.value_len()).map(|v| v as f32).collect();
+    for mode in NamedMode::ALL {
+        let mask = mode.mask(&layout).unwrap();
+        let mut masked = values.clone();
+        apply_mask(&layout, &mask, &mut masked).unwrap();
+        for (i, e) in layout.elements.iter().enumerate() {
+            let range = e.value_start..e.value_start + e.value_len;
+            let expected = if mask.get(i) {
+                &values[range.clone()]
+            } else {
+                &[0.0; 3][..e.value_len]
+            };
+            assert_eq!(&masked[range], expected, "{mode:?}: {}", e.name);
+        }
+    }
+}
+
+#[test]
 fn wrong_lengths_are_errors_naming_the_input() {
     let model = RobotModel::h1();
     let layout = CommandLayout::new(&model);

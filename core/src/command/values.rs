@@ -9,7 +9,7 @@
 //!   of the reference root minus the robot's, and the reference root height. Angles are in (−π, π]
 //!   (the official code takes them modulo 2π, which makes a small negative roll about 2π).
 
-use crate::math::{rpy_from_quat, wrap_angle, yaw, HeadingTurn, Pose};
+use crate::math::{rpy_from_quat, HeadingTurn, Pose};
 use crate::obs::all_finite;
 use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
@@ -62,14 +62,14 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
         *dst = (r - q) as f32;
     }
     let velocity = reference.root.rotation.conjugate() * reference.root_twist.linear;
-    let (roll, pitch, reference_yaw) = rpy_from_quat(reference.root.rotation);
+    let (roll, pitch, _) = rpy_from_quat(reference.root.rotation);
     let root_terms = [
         velocity.x,
         velocity.y,
         velocity.z,
         roll,
         pitch,
-        wrap_angle(reference_yaw - yaw(root.rotation)),
+        turn.relative_yaw(reference.root.rotation),
         reference.root.translation.z,
     ];
     for (dst, v) in out[layout.root_values()].iter_mut().zip(root_terms) {
@@ -100,9 +100,20 @@ fn check_finite_command(layout: &CommandLayout, values: &[f32]) -> Result<(), Va
 pub fn apply_mask(layout: &CommandLayout, mask: &CommandMask, command: &mut [f32]) -> Result<(), ValidationError> {
     check_len("command", layout.value_len(), command.len())?;
     check_len("mask", layout.num_elements(), mask.len())?;
-    for (element, on) in layout.elements.iter().zip(mask.bits()) {
+    // By the layout's value ranges, as `write_command` writes them, rather than by its element records: the
+    // student's observation masks its command every step, and a keypoint's three values are zeroed by
+    // three stores instead of a call.
+    let bits = mask.as_slice();
+    let (keypoint_bits, scalar_bits) = bits.split_at(layout.num_keypoints.min(bits.len()));
+    for (values, &on) in command[layout.keypoint_values()].chunks_exact_mut(3).zip(keypoint_bits) {
         if !on {
-            command[element.value_start..element.value_start + element.value_len].fill(0.0);
+            values.copy_from_slice(&[0.0; 3]);
+        }
+    }
+    let scalars = layout.joint_values().start..layout.root_values().end;
+    for (value, &on) in command[scalars].iter_mut().zip(scalar_bits) {
+        if !on {
+            *value = 0.0;
         }
     }
     Ok(())

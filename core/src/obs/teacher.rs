@@ -31,7 +31,7 @@
 //! | root_height          | 1      | root z                                                   |
 //! | root_linear_velocity | 3      | root linear velocity in the root frame                   |
 
-use crate::math::{heading_rotation, DQuat, DVec3, HeadingTurn, Pose};
+use crate::math::{DVec3, HeadingTurn, Pose};
 use crate::randomization::EpisodeRandomization;
 use crate::robot::RobotModel;
 use crate::validation::{check_len, ValidationError};
@@ -142,8 +142,6 @@ impl TeacherLayout {
         check_len("last_action", self.num_joints, input.last_action.len())?;
 
         let root = input.robot_root;
-        let heading = heading_rotation(root.rotation);
-        let inv = heading.conjugate();
         let turn = HeadingTurn::of(root.rotation);
         let robot = &input.robot;
         let reference = &input.reference;
@@ -164,7 +162,7 @@ impl TeacherLayout {
             c.vec3(turn.apply(*r - *p));
         }
         for (r, q) in reference.rotations.iter().zip(robot.rotations) {
-            c.tan_norm(relative_rotation_in_heading(inv, heading, *r, *q));
+            c.put(&turn.relative_tan_norm(*r, *q));
         }
         for (r, v) in reference.linear_velocities.iter().zip(robot.linear_velocities) {
             c.vec3(turn.apply(*r - *v));
@@ -226,10 +224,4 @@ impl TeacherLayout {
         debug_assert_eq!(c.position() + self.teacher.len(), self.critic.len());
         self.critic.check_finite(out)
     }
-}
-
-/// The rotation from robot to reference, `reference · robot⁻¹` (a world-frame rotation), re-expressed in
-/// the heading frame by a change of basis.
-fn relative_rotation_in_heading(inv: DQuat, heading: DQuat, reference: DQuat, robot: DQuat) -> DQuat {
-    inv * (reference * robot.conjugate()) * heading
 }

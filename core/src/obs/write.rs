@@ -1,6 +1,6 @@
 //! Small writers that put f64 geometry into f32 observation buffers.
 
-use crate::math::{tan_norm, DQuat, DVec3};
+use crate::math::DVec3;
 
 /// Writes `v` into `out[..3]`.
 pub(crate) fn put_vec3(out: &mut [f32], v: DVec3) {
@@ -29,11 +29,6 @@ impl<'a> Cursor<'a> {
 
     pub(crate) fn vec3(&mut self, v: DVec3) {
         put_vec3(self.take(3), v);
-    }
-
-    /// The tan-norm (6 numbers) of `q`.
-    pub(crate) fn tan_norm(&mut self, q: DQuat) {
-        self.put(&tan_norm(q));
     }
 
     /// The next `values.len()` entries.

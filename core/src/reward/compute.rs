@@ -70,7 +70,8 @@ pub struct RewardFunction {
     /// Joints whose action rate counts in the lower-body group.
     lower_action_rate: Vec<bool>,
     lower_keypoints: Vec<bool>,
-    vr_keypoints: Vec<usize>,
+    /// Whether each keypoint is one of the VR keypoints (head and hands).
+    vr_keypoints: Vec<bool>,
     num_feet: usize,
     /// Each term's weight, by [`RewardTerm::index`], and whether the penalty scale applies to it.
     weights: [f64; NUM_REWARD_TERMS],
@@ -81,16 +82,13 @@ impl RewardFunction {
     pub fn new(config: &RewardConfig, model: &RobotModel) -> Result<RewardFunction, ValidationError> {
         config.validate()?;
         let l = &config.limits;
-        let vr_keypoints = config
-            .vr_keypoints
-            .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                model.keypoint_index(name).ok_or_else(|| {
-                    ValidationError::invalid(format!("reward.vr_keypoints[{i}]"), format!("no keypoint '{name}'"))
-                })
-            })
-            .collect::<Result<_, _>>()?;
+        let mut vr_keypoints = vec![false; model.num_keypoints()];
+        for (i, name) in config.vr_keypoints.iter().enumerate() {
+            let keypoint = model.keypoint_index(name).ok_or_else(|| {
+                ValidationError::invalid(format!("reward.vr_keypoints[{i}]"), format!("no keypoint '{name}'"))
+            })?;
+            vr_keypoints[keypoint] = true;
+        }
         let mut lower_action_rate: Vec<bool> = model.joints.iter().map(|j| j.lower_body).collect();
         for (i, name) in config.lower_action_rate_joints.iter().enumerate() {
             let joint = model.joint_index(name).ok_or_else(|| {
@@ -268,18 +266,23 @@ impl RewardFunction {
                 .sum(),
         );
         set(RewardTerm::DofVelocity, robot.qd.iter().map(|v| v * v).sum());
-        let action_rate = |lower: bool| -> f64 {
-            input
-                .action
-                .iter()
-                .zip(input.previous_action)
-                .zip(&self.lower_action_rate)
-                .filter(|(_, &is_lower)| is_lower == lower)
-                .map(|((a, p), _)| ((a - p) as f64).powi(2))
-                .sum()
-        };
-        set(RewardTerm::LowerActionRate, action_rate(true));
-        set(RewardTerm::UpperActionRate, action_rate(false));
+        // Both halves in one pass, each sum in joint order from −0.0 as an iterator's sum runs.
+        let (mut lower_rate, mut upper_rate) = (-0.0, -0.0);
+        for ((a, p), &lower) in input
+            .action
+            .iter()
+            .zip(input.previous_action)
+            .zip(&self.lower_action_rate)
+        {
+            let rate = ((a - p) as f64).powi(2);
+            if lower {
+                lower_rate += rate;
+            } else {
+                upper_rate += rate;
+            }
+        }
+        set(RewardTerm::LowerActionRate, lower_rate);
+        set(RewardTerm::UpperActionRate, upper_rate);
         set(RewardTerm::Torque, input.torques.iter().map(|t| t * t).sum());
 
         let feet = input.feet.iter().zip(input.foot_events);
@@ -359,14 +362,12 @@ impl RewardFunction {
         );
         let robot_kp = &input.robot_keypoints;
         let (reference_positions, robot_positions) = (&reference.keypoint_positions, robot_kp.positions);
-        let lower = mean_squared_vec_difference(reference_positions, robot_positions, |i| self.lower_keypoints[i]);
-        let upper = mean_squared_vec_difference(reference_positions, robot_positions, |i| !self.lower_keypoints[i]);
+        let [lower, upper, vr] = self.keypoint_position_errors(reference_positions, robot_positions);
         set(
             RewardTerm::TrackBodyPosition,
             s.body_position_lower_weight * (-lower / s.body_position_lower).exp()
                 + s.body_position_upper_weight * (-upper / s.body_position_upper).exp(),
         );
-        let vr = mean_squared_vec_difference(reference_positions, robot_positions, |i| self.vr_keypoints.contains(&i));
         set(RewardTerm::TrackVrKeypoints, (-vr / s.vr_keypoints).exp());
         let rotation_error = reference
             .keypoint_rotations
@@ -376,12 +377,10 @@ impl RewardFunction {
             .sum::<f64>()
             / robot_kp.rotations.len().max(1) as f64;
         set(RewardTerm::TrackBodyRotation, (-rotation_error / s.body_rotation).exp());
-        let all = |_: usize| true;
-        let velocity_error =
-            mean_squared_vec_difference(&reference.keypoint_velocities, robot_kp.linear_velocities, all);
+        let velocity_error = mean_squared_vec_difference(&reference.keypoint_velocities, robot_kp.linear_velocities);
         set(RewardTerm::TrackBodyVelocity, (-velocity_error / s.body_velocity).exp());
         let angular_error =
-            mean_squared_vec_difference(&reference.keypoint_angular_velocities, robot_kp.angular_velocities, all);
+            mean_squared_vec_difference(&reference.keypoint_angular_velocities, robot_kp.angular_velocities);
         set(
             RewardTerm::TrackBodyAngularVelocity,
             (-angular_error / s.body_angular_velocity).exp(),
@@ -397,6 +396,23 @@ impl RewardFunction {
             (-root_angle.powi(2) / s.root_rotation).exp(),
         );
     }
+
+    /// The mean squared position error (over keypoints and axes) of the lower body's keypoints, the upper
+    /// body's and the VR keypoints', in one pass.
+    fn keypoint_position_errors(&self, reference: &[DVec3], robot: &[DVec3]) -> [f64; 3] {
+        let (mut sums, mut counts) = ([0.0; 3], [0usize; 3]);
+        for (i, (r, p)) in reference.iter().zip(robot).enumerate() {
+            let squared = (*r - *p).length_squared();
+            let half = if self.lower_keypoints[i] { 0 } else { 1 };
+            sums[half] += squared;
+            counts[half] += 1;
+            if self.vr_keypoints[i] {
+                sums[2] += squared;
+                counts[2] += 1;
+            }
+        }
+        std::array::from_fn(|g| mean_of(sums[g], 3 * counts[g]))
+    }
 }
 
 fn mean_squared_difference(a: &[f64], b: &[f64]) -> f64 {
@@ -406,20 +422,23 @@ fn mean_squared_difference(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64
 }
 
-/// Mean over the selected points and their 3 axes of the squared difference.
-fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3], select: impl Fn(usize) -> bool) -> f64 {
+/// Mean over the points and their 3 axes of the squared difference.
+fn mean_squared_vec_difference(a: &[DVec3], b: &[DVec3]) -> f64 {
     let mut sum = 0.0;
     let mut count = 0usize;
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        if select(i) {
-            sum += (*x - *y).length_squared();
-            count += 1;
-        }
+    for (x, y) in a.iter().zip(b) {
+        sum += (*x - *y).length_squared();
+        count += 1;
     }
+    mean_of(sum, 3 * count)
+}
+
+/// `sum / count`, and 0 for no values.
+fn mean_of(sum: f64, count: usize) -> f64 {
     if count == 0 {
         0.0
     } else {
-        sum / (3 * count) as f64
+        sum / count as f64
     }
 }
 
