@@ -20,5 +20,6 @@ pub mod robot;
 pub mod schedule;
 pub mod skipped_tests;
 pub mod state;
+pub mod symmetric_noise;
 pub mod termination;
 pub mod validation;

@@ -66,12 +66,22 @@ pub fn quat_from_rpy(roll: f64, pitch: f64, yaw: f64) -> DQuat {
 /// Inverse of [`quat_from_rpy`], with pitch in [-π/2, π/2].
 pub fn rpy_from_quat(q: DQuat) -> (f64, f64, f64) {
     let m = DMat3::from_quat(q);
+    let (roll, pitch) = roll_pitch_of(&m);
+    let yaw = m.x_axis.y.atan2(m.x_axis.x);
+    (roll, pitch, yaw)
+}
+
+/// The roll and pitch of [`rpy_from_quat`], without the yaw's arctangent.
+pub fn roll_pitch(q: DQuat) -> (f64, f64) {
+    roll_pitch_of(&DMat3::from_quat(q))
+}
+
+fn roll_pitch_of(m: &DMat3) -> (f64, f64) {
     // Column-major: m.col(c)[r] is element (r, c).
     let r20 = m.x_axis.z;
     let pitch = (-r20).clamp(-1.0, 1.0).asin();
     let roll = m.y_axis.z.atan2(m.z_axis.z);
-    let yaw = m.x_axis.y.atan2(m.x_axis.x);
-    (roll, pitch, yaw)
+    (roll, pitch)
 }
 
 /// Spherical interpolation from `a` to `b` (unit quaternions), by the normalised linear one where they

@@ -389,7 +389,8 @@ impl Slot {
             self.output.terminated = true;
             self.output.truncated = false;
             self.output.final_critic.fill(0.0);
-            let mut stats = self.episode.stats.clone();
+            // The episode is over: a new one replaces it below.
+            let mut stats = std::mem::take(&mut self.episode.stats);
             stats.non_finite = true;
             stats.reason = EndReason::NonFinite;
             self.output.finished = Some(stats);
@@ -586,7 +587,8 @@ impl Slot {
                 self.write_critic(shared)?;
                 self.output.final_critic.copy_from_slice(&self.output.critic);
             }
-            let mut stats = self.episode.stats.clone();
+            // The episode is over: a new one replaces it below.
+            let mut stats = std::mem::take(&mut self.episode.stats);
             stats.finish(&end);
             self.output.finished = Some(stats);
             self.reset(shared)?;

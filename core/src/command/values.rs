@@ -9,7 +9,7 @@
 //!   of the reference root minus the robot's, and the reference root height. Angles are in (−π, π]
 //!   (the official code takes them modulo 2π, which makes a small negative roll about 2π).
 
-use crate::math::{rpy_from_quat, HeadingTurn, Pose};
+use crate::math::{roll_pitch, HeadingTurn, Pose};
 use crate::obs::all_finite;
 use crate::state::{MotionFrame, RobotState};
 use crate::validation::{check_len, ValidationError};
@@ -62,7 +62,7 @@ pub fn write_command(layout: &CommandLayout, input: &CommandInput, out: &mut [f3
         *dst = (r - q) as f32;
     }
     let velocity = reference.root.rotation.conjugate() * reference.root_twist.linear;
-    let (roll, pitch, _) = rpy_from_quat(reference.root.rotation);
+    let (roll, pitch) = roll_pitch(reference.root.rotation);
     let root_terms = [
         velocity.x,
         velocity.y,
@@ -100,21 +100,20 @@ fn check_finite_command(layout: &CommandLayout, values: &[f32]) -> Result<(), Va
 pub fn apply_mask(layout: &CommandLayout, mask: &CommandMask, command: &mut [f32]) -> Result<(), ValidationError> {
     check_len("command", layout.value_len(), command.len())?;
     check_len("mask", layout.num_elements(), mask.len())?;
-    // By the layout's value ranges, as `write_command` writes them, rather than by its element records: the
-    // student's observation masks its command every step, and a keypoint's three values are zeroed by
-    // three stores instead of a call.
+    // By the layout's value ranges, as `write_command` writes them, rather than by its element records, and
+    // by selects rather than branches: the student's observation masks its command every step, and an
+    // episode's mask is a random draw that no branch predictor learns.
     let bits = mask.as_slice();
     let (keypoint_bits, scalar_bits) = bits.split_at(layout.num_keypoints.min(bits.len()));
+    let masked = |value: f32, on: bool| if on { value } else { 0.0 };
     for (values, &on) in command[layout.keypoint_values()].chunks_exact_mut(3).zip(keypoint_bits) {
-        if !on {
-            values.copy_from_slice(&[0.0; 3]);
+        for value in values {
+            *value = masked(*value, on);
         }
     }
     let scalars = layout.joint_values().start..layout.root_values().end;
     for (value, &on) in command[scalars].iter_mut().zip(scalar_bits) {
-        if !on {
-            *value = 0.0;
-        }
+        *value = masked(*value, on);
     }
     Ok(())
 }

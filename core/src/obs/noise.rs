@@ -5,6 +5,7 @@ use std::ops::Range;
 
 use rand::Rng;
 
+use crate::symmetric_noise;
 use crate::validation::{check_len, check_non_negative, ValidationError};
 
 use super::layout::{all_finite, ObsLayout};
@@ -55,9 +56,7 @@ impl ObsNoise {
         check_len("noisy observation", self.len, obs.len())?;
         for (name, range, scale) in &self.ranges {
             let values = &mut obs[range.clone()];
-            for x in values.iter_mut() {
-                *x += scale * rng.random_range(-1.0f32..=1.0);
-            }
+            symmetric_noise::for_each_f32(rng, values.len(), |i, u| values[i] += scale * u);
             if !all_finite(values) {
                 return Err(ValidationError::invalid(
                     format!("noisy observation slice '{name}'"),

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::math::DVec3;
 use crate::robot::RobotModel;
+use crate::symmetric_noise;
 use crate::validation::ValidationError;
 
 /// One episode's draw. Identity values: scales 1, offsets 0, no delay, no noise, no pushes.
@@ -79,12 +80,13 @@ impl EpisodeRandomization {
 
     /// Per-joint torque noise for one physics step: `U(−1, 1) · scale · effort`.
     pub fn sample_torque_noise<R: Rng + ?Sized>(&self, model: &RobotModel, rng: &mut R, out: &mut [f64]) {
-        for (dst, j) in out.iter_mut().zip(&model.joints) {
-            *dst = if self.torque_noise_scale > 0.0 {
-                rng.random_range(-1.0..=1.0) * self.torque_noise_scale * j.effort
-            } else {
-                0.0
-            };
+        if self.torque_noise_scale > 0.0 {
+            let count = out.len().min(model.joints.len());
+            symmetric_noise::for_each_f64(rng, count, |i, u| {
+                out[i] = u * self.torque_noise_scale * model.joints[i].effort;
+            });
+        } else {
+            out.fill(0.0);
         }
     }
 }

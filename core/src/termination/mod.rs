@@ -181,6 +181,10 @@ impl TerminationCheck {
             ("robot_keypoints", input.robot_keypoints),
             ("reference_keypoints", input.reference_keypoints),
         ] {
+            // A fold without an early exit vectorises; the point is looked for only on failure.
+            if points.iter().fold(true, |finite, p| finite & p.is_finite()) {
+                continue;
+            }
             if let Some(i) = points.iter().position(|p| !p.is_finite()) {
                 return Err(ValidationError::invalid(format!("{field}[{i}]"), "is not finite"));
             }
