@@ -150,19 +150,6 @@ pub(crate) struct Slot {
     randomization_strength: f64,
     pub output: SlotOutput,
     pub timing: SlotTiming,
-    half_step: HalfStep,
-}
-
-/// What the physics half of a step leaves for the other half.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum HalfStep {
-    /// No step begun.
-    None,
-    Stepped {
-        frames_from_engine: bool,
-    },
-    /// The action or the state reached was not finite: the step ends the episode.
-    NonFinite,
 }
 
 /// Time this environment spent stepping, in all and inside the physics engine: every call into the
@@ -248,7 +235,6 @@ impl Slot {
             randomization_strength: shared.initial_randomization_strength,
             output: SlotOutput::new(shared),
             timing: SlotTiming::default(),
-            half_step: HalfStep::None,
         };
         slot.reset(shared)?;
         slot.write_observations(shared)?;
@@ -345,41 +331,24 @@ impl Slot {
         Ok(())
     }
 
-    /// The first half of a policy step with `action`: the physics steps and what is read from the engine
-    /// after them. [`finish_step`](Self::finish_step) completes it.
-    pub fn step_physics(
+    /// Advances one policy step with `action`; writes the step's outputs and resets when the episode ends.
+    pub fn step(
         &mut self,
         shared: &Shared,
         action: &[f32],
+        penalty_scale: f64,
         randomization_strength: f64,
     ) -> Result<(), EnvError> {
         let started = Instant::now();
         self.randomization_strength = randomization_strength;
         self.output.finished = None;
-        self.half_step = match self.advance_physics(shared, action) {
-            Ok(frames_from_engine) => HalfStep::Stepped { frames_from_engine },
-            Err(EnvError::NonFinite(_)) => HalfStep::NonFinite,
+        let result = self
+            .advance_physics(shared, action)
+            .and_then(|frames_from_engine| self.advance_task(shared, frames_from_engine, penalty_scale));
+        let healthy = match result {
+            Ok(()) => self.outputs_finite(),
+            Err(EnvError::NonFinite(_)) => false,
             Err(e) => return Err(e),
-        };
-        self.timing.total += started.elapsed();
-        Ok(())
-    }
-
-    /// The second half of the policy step [`step_physics`](Self::step_physics) began: the reference,
-    /// termination, rewards and observations of the state reached; resets when the episode ends. Does
-    /// nothing where no step was begun.
-    pub fn finish_step(&mut self, shared: &Shared, penalty_scale: f64) -> Result<(), EnvError> {
-        let started = Instant::now();
-        let healthy = match std::mem::replace(&mut self.half_step, HalfStep::None) {
-            HalfStep::None => return Ok(()),
-            HalfStep::NonFinite => false,
-            HalfStep::Stepped { frames_from_engine } => {
-                match self.advance_task(shared, frames_from_engine, penalty_scale) {
-                    Ok(()) => self.outputs_finite(),
-                    Err(EnvError::NonFinite(_)) => false,
-                    Err(e) => return Err(e),
-                }
-            }
         };
         if !healthy {
             // Nothing of a non-finite step reaches a network: the step ends the episode with no reward
@@ -508,7 +477,8 @@ impl Slot {
         let episode_time = f64::from(self.episode.steps) * control_dt;
         let clip = &shared.library.clips()[self.episode.clip];
         let motion_time = self.episode.start_time + episode_time;
-        // The reference's loads start now and overlap the body frames' work.
+        // The reference's loads start here, after the physics steps (which would evict them), and overlap
+        // the keypoints' work.
         clip.prefetch(motion_time);
         self.finish_body_frames(model, frames_from_engine);
         let (poses, twists) = (&self.body_poses, &self.body_twists);

@@ -282,24 +282,18 @@ impl VecEnv {
         let penalty_scale = self.curriculum.scale();
         let strength = self.randomization_curriculum.strength();
         let shared = &self.shared;
-        // Every environment's physics, then every environment's task (reference, rewards, observations):
-        // each half runs as one stretch per thread, so each stays in the instruction caches across the
-        // environments instead of the two evicting each other at every environment.
         self.slots
             .par_iter_mut()
             .enumerate()
             .zip(actions.par_chunks(na))
             .try_for_each(|((i, slot), action)| {
                 if active.is_none_or(|a| a[i]) {
-                    slot.step_physics(shared, action, strength)
+                    slot.step(shared, action, penalty_scale, strength)
                 } else {
                     slot.output.finished = None;
                     Ok(())
                 }
             })?;
-        self.slots
-            .par_iter_mut()
-            .try_for_each(|slot| slot.finish_step(shared, penalty_scale))?;
         self.steps += 1;
         self.gather();
         let lengths: Vec<u32> = self.buffers.finished.iter().map(|(_, s)| s.length).collect();
