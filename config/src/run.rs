@@ -238,6 +238,23 @@ mod tests {
     }
 
     #[test]
+    fn noise_on_the_students_history_is_refused() {
+        // The environment keeps the history's frames in the observation from step to step.
+        let e = RunConfig::load(
+            None,
+            &["env.randomization.observation_noise.scales={history=0.01}".into()],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("observation_noise.scales") && e.contains("'history'"), "{e}");
+        RunConfig::load(
+            None,
+            &["env.randomization.observation_noise.scales={history=0.0,last_action=0.01}".into()],
+        )
+        .expect("no noise on the history, and the slice before it");
+    }
+
+    #[test]
     fn a_value_of_the_wrong_type_names_its_key() {
         let e = RunConfig::load(None, &["env.seed=1".into(), "schedule.oracle_iterations=abc".into()])
             .unwrap_err()

@@ -145,10 +145,23 @@ impl EnvConfig {
         MaskSampler::new(&self.masks, &CommandLayout::new(model))?;
         EpisodeRandomizer::new(&self.randomization, model)?;
         // Episodes build their noise from these names; a misspelt slice would fail the first episode.
-        ObsNoise::new(
-            &StudentLayout::new(model).student,
-            &self.randomization.observation_noise.scales,
-        )?;
+        let student = StudentLayout::new(model);
+        let scales = &self.randomization.observation_noise.scales;
+        ObsNoise::new(&student.student, scales)?;
+        // The environment keeps the history's frames in the observation from step to step
+        // (`HistoryWindow`): noise there would pile up.
+        for (name, &scale) in scales {
+            let reaches_history = student.student.range(name).is_some_and(|r| r.end > student.head_len());
+            if scale > 0.0 && reaches_history {
+                return Err(EnvError::Config {
+                    field: "randomization.observation_noise.scales",
+                    message: format!(
+                        "'{name}' is the student's history, which holds the noise-free frames of earlier steps; \
+                         noise goes on the current proprioception's slices"
+                    ),
+                });
+            }
+        }
         Ok(())
     }
 

@@ -10,7 +10,7 @@ use hover_core::kinematics::Twist;
 use hover_core::math::{DVec3, Pose};
 use hover_core::motion::MotionLibrary;
 use hover_core::obs::{all_finite, ObsNoise, StudentLayout, TeacherLayout};
-use hover_core::obs::{KeypointStates, KeypointView, PrivilegedInput, ProprioHistory, StudentInput, TeacherInput};
+use hover_core::obs::{HistoryWindow, KeypointStates, KeypointView, PrivilegedInput, TeacherInput};
 use hover_core::randomization::{delayed_targets_age, EpisodeRandomization, EpisodeRandomizer, PushMode};
 use hover_core::reward::NUM_REWARD_TERMS;
 use hover_core::reward::{FeetTracker, FootEvent, FootState, RewardFunction, RewardInput};
@@ -54,7 +54,8 @@ pub(crate) struct SlotOutput {
     teacher_alone: Vec<f32>,
     teacher_len: usize,
     pub critic: Vec<f32>,
-    pub student: Vec<f32>,
+    /// The student observation with its history in place, where it is written.
+    student: Option<HistoryWindow>,
     /// See [`super::ObservationSet::reference_action`].
     pub reference_action: Vec<f32>,
     /// The critic observation of the state the step ended in, before any reset (for bootstrapping a
@@ -75,7 +76,7 @@ impl SlotOutput {
             teacher_alone: vec![0.0; len(set.teacher && !set.critic, shared.teacher.teacher.len())],
             teacher_len: len(set.teacher, shared.teacher.teacher.len()),
             critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
-            student: vec![0.0; len(set.student, shared.student.student.len())],
+            student: set.student.then(|| HistoryWindow::new(&shared.student)),
             reference_action: vec![0.0; len(set.reference_action, shared.model.num_joints())],
             final_critic: vec![0.0; len(set.critic, shared.teacher.critic.len())],
             reward: 0.0,
@@ -84,6 +85,11 @@ impl SlotOutput {
             truncated: false,
             finished: None,
         }
+    }
+
+    /// The student observation (empty when it is not written).
+    pub fn student(&self) -> &[f32] {
+        self.student.as_ref().map_or(&[], HistoryWindow::observation)
     }
 
     /// The teacher observation (empty when it is not written).
@@ -122,7 +128,6 @@ pub(crate) struct Slot {
     state: RobotState,
     keypoints: KeypointStates,
     reference: MotionFrame,
-    history: ProprioHistory,
     proprio: Vec<f32>,
     action: Vec<f32>,
     last_action: Vec<f32>,
@@ -215,7 +220,6 @@ impl Slot {
             keypoints: KeypointStates::from_state(model, &state),
             state,
             reference,
-            history: shared.student.new_history(),
             proprio: vec![0.0; shared.student.proprioception.len()],
             action: vec![0.0; n],
             last_action: vec![0.0; n],
@@ -324,9 +328,9 @@ impl Slot {
         self.feet.reset();
         // The new episode has no contact history yet: the critic must not see the last episode's forces.
         self.body_forces.fill(DVec3::ZERO);
-        if shared.config.observations.student {
+        if let Some(window) = self.output.student.as_mut() {
             shared.student.write_proprioception(&self.state, &mut self.proprio)?;
-            self.history.fill(&self.proprio, &self.last_action)?;
+            window.fill(&self.proprio, &self.last_action)?;
         }
         Ok(())
     }
@@ -543,9 +547,9 @@ impl Slot {
 
         self.last_action.copy_from_slice(&self.action);
         // The proprioception history is the student's alone.
-        if shared.config.observations.student {
+        if let Some(window) = self.output.student.as_mut() {
             shared.student.write_proprioception(&self.state, &mut self.proprio)?;
-            self.history.push(&self.proprio, &self.last_action)?;
+            window.push(&self.proprio, &self.last_action)?;
         }
         if shared.masks.maybe_switch(&mut self.episode.mask, &mut self.rng) {
             self.episode.stats.mode_switches += 1;
@@ -612,19 +616,17 @@ impl Slot {
         if set.critic {
             self.write_critic(shared)?;
         }
-        if set.student {
-            let input = StudentInput {
-                robot: &self.state,
-                reference: &self.reference,
-                mask: &self.episode.mask,
-                last_action: &self.last_action,
-                history: &self.history,
-            };
-            shared.student.write_student(&input, &mut self.output.student)?;
-            // Noise that overflows a value ends the episode as any non-finite output does.
+        if let Some(window) = self.output.student.as_mut() {
+            // The history is already in place (pushed with the step); only the head is written.
+            let (state, reference, mask) = (&self.state, &self.reference, &self.episode.mask);
+            shared
+                .student
+                .write_head(state, reference, mask, &self.last_action, window.head_mut())?;
+            // Noise that overflows a value ends the episode as any non-finite output does; the config
+            // keeps it off the history (`EnvConfig::validate`).
             self.episode
                 .obs_noise
-                .apply(&mut self.output.student, &mut self.noise_rng)
+                .apply(window.observation_mut(), &mut self.noise_rng)
                 .map_err(|e| EnvError::NonFinite(format!("student observation of environment {}: {e}", self.index)))?;
         }
         Ok(())

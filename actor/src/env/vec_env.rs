@@ -242,7 +242,7 @@ impl VecEnv {
         for (buffer, row) in [
             (&mut self.buffers.teacher, o.teacher()),
             (&mut self.buffers.critic, &o.critic),
-            (&mut self.buffers.student, &o.student),
+            (&mut self.buffers.student, o.student()),
             (&mut self.buffers.reference_action, &o.reference_action),
         ] {
             let len = row.len();
@@ -322,7 +322,7 @@ impl VecEnv {
             let o = &slot.output;
             b.teacher.extend_from_slice(o.teacher());
             b.critic.extend_from_slice(&o.critic);
-            b.student.extend_from_slice(&o.student);
+            b.student.extend_from_slice(o.student());
             b.reference_action.extend_from_slice(&o.reference_action);
             b.final_critic.extend_from_slice(&o.final_critic);
             b.rewards.push(o.reward);

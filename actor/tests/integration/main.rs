@@ -10,6 +10,7 @@ mod env_non_finite_actions;
 mod env_observation_sets;
 mod env_reward_config_reaches_the_curriculum;
 mod env_scripted_episodes;
+mod env_student_history;
 mod sim_actuation;
 mod sim_determinism;
 mod sim_inputs;

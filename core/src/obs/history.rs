@@ -91,14 +91,7 @@ impl ProprioHistory {
     }
 
     fn check(&self, proprio: &[f32], action: &[f32]) -> Result<(), ValidationError> {
-        check_len("history proprioception", self.proprio_len, proprio.len())?;
-        check_len("history action", self.action_len, action.len())?;
-        for (field, values) in [("history proprioception", proprio), ("history action", action)] {
-            if !all_finite(values) {
-                return Err(ValidationError::invalid(field, "a value is not finite"));
-            }
-        }
-        Ok(())
+        check_frame(self.proprio_len, self.action_len, proprio, action)
     }
 
     fn write_slot(&mut self, slot: usize, proprio: &[f32], action: &[f32]) {
@@ -107,4 +100,21 @@ impl ProprioHistory {
         dst[..self.proprio_len].copy_from_slice(proprio);
         dst[self.proprio_len..].copy_from_slice(action);
     }
+}
+
+/// Errors unless a history frame's parts have their lengths and are finite.
+pub(crate) fn check_frame(
+    proprio_len: usize,
+    action_len: usize,
+    proprio: &[f32],
+    action: &[f32],
+) -> Result<(), ValidationError> {
+    check_len("history proprioception", proprio_len, proprio.len())?;
+    check_len("history action", action_len, action.len())?;
+    for (field, values) in [("history proprioception", proprio), ("history action", action)] {
+        if !all_finite(values) {
+            return Err(ValidationError::invalid(field, "a value is not finite"));
+        }
+    }
+    Ok(())
 }

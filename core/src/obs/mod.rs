@@ -7,6 +7,7 @@ mod layout;
 mod noise;
 mod student;
 mod teacher;
+mod window;
 mod write;
 
 pub use history::ProprioHistory;
@@ -15,6 +16,7 @@ pub use layout::{all_finite, ObsLayout, Slice};
 pub use noise::ObsNoise;
 pub use student::{projected_gravity, StudentInput, StudentLayout, HISTORY_LENGTH};
 pub use teacher::{PrivilegedInput, TeacherInput, TeacherLayout};
+pub use window::HistoryWindow;
 
 /// The reference's next joint positions in default-pose action units, one element per joint: what the
 /// environment adds to an oracle action taken around the reference to label the student's.

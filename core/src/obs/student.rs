@@ -111,21 +111,42 @@ impl StudentLayout {
     pub fn write_student(&self, input: &StudentInput, out: &mut [f32]) -> Result<(), ValidationError> {
         check_len("student output", self.student.len(), out.len())?;
         let nj = self.default_q.len();
-        check_len("last_action", nj, input.last_action.len())?;
-        let p = self.proprioception.len();
-        let (proprio, rest) = out.split_at_mut(p);
-        self.write_proprioception(input.robot, proprio)?;
+        check_len(
+            "history frame",
+            self.proprioception.len() + nj,
+            input.history.frame_len(),
+        )?;
+        let (head, history) = out.split_at_mut(self.head_len());
+        self.write_head(input.robot, input.reference, input.mask, input.last_action, head)?;
+        input.history.write_newest_first(history)
+    }
+
+    /// Length of everything before the history (207 for the H1).
+    pub fn head_len(&self) -> usize {
+        self.student.len() - self.history_length * (self.proprioception.len() + self.default_q.len())
+    }
+
+    /// Writes the student observation's head, everything before the history: the proprioception, the
+    /// masked command, the mask and the last action (for a history kept in place, [`super::HistoryWindow`]).
+    pub fn write_head(
+        &self,
+        robot: &RobotState,
+        reference: &MotionFrame,
+        mask: &CommandMask,
+        last_action: &[f32],
+        out: &mut [f32],
+    ) -> Result<(), ValidationError> {
+        check_len("student head output", self.head_len(), out.len())?;
+        let nj = self.default_q.len();
+        check_len("last_action", nj, last_action.len())?;
+        let (proprio, rest) = out.split_at_mut(self.proprioception.len());
+        self.write_proprioception(robot, proprio)?;
         let (command, rest) = rest.split_at_mut(self.command.value_len());
-        let command_input = CommandInput::new(input.robot, input.reference);
-        write_masked_command(&self.command, &command_input, input.mask, command)?;
-        let (mask, rest) = rest.split_at_mut(self.command.num_elements());
-        input.mask.write_f32(mask)?;
-        let (last_action, history) = rest.split_at_mut(nj);
-        last_action.copy_from_slice(input.last_action);
-        check_len("history frame", p + nj, input.history.frame_len())?;
-        input.history.write_newest_first(history)?;
-        // The history's frames are finite (it refuses any other), so only the slices before it are checked.
-        let history_len = history.len();
-        self.student.check_finite(&out[..out.len() - history_len])
+        write_masked_command(&self.command, &CommandInput::new(robot, reference), mask, command)?;
+        let (mask_out, last_action_out) = rest.split_at_mut(self.command.num_elements());
+        mask.write_f32(mask_out)?;
+        last_action_out.copy_from_slice(last_action);
+        // The history's frames are finite (its keepers refuse any other), so only the head is checked.
+        self.student.check_finite(out)
     }
 }

@@ -225,6 +225,45 @@ fn history_written_newest_first_is_its_frames_by_age_at_every_ring_position() {
 }
 
 #[test]
+fn a_history_window_reads_as_its_head_and_the_ring_newest_first_after_every_push_and_fill() {
+    // 400 pushes move the kept frames to the buffer's end several times; fills come between.
+    let layout = StudentLayout::new(&RobotModel::h1());
+    let mut window = HistoryWindow::new(&layout);
+    let mut ring = layout.new_history();
+    let proprio_len = layout.proprioception.len();
+    let action_len = ring.frame_len() - proprio_len;
+    let head_len = layout.head_len();
+    assert_eq!(head_len, 207);
+    let mut expected = vec![0.0f32; layout.student.len()];
+    assert_eq!(window.observation(), &expected[..], "a new window is all zeros");
+    for step in 0..400 {
+        let v = step as f32;
+        let proprio: Vec<f32> = (0..proprio_len).map(|i| v + i as f32 / 100.0).collect();
+        let action: Vec<f32> = (0..action_len).map(|i| -v - i as f32 / 100.0).collect();
+        if step % 170 == 3 {
+            window.fill(&proprio, &action).unwrap();
+            ring.fill(&proprio, &action).unwrap();
+        } else {
+            window.push(&proprio, &action).unwrap();
+            ring.push(&proprio, &action).unwrap();
+        }
+        let head: Vec<f32> = (0..head_len).map(|i| 1000.0 * v + i as f32).collect();
+        window.head_mut().copy_from_slice(&head);
+        expected[..head_len].copy_from_slice(&head);
+        ring.write_newest_first(&mut expected[head_len..]).unwrap();
+        assert_eq!(window.observation(), &expected[..], "after step {step}");
+        assert_eq!(window.observation_mut().len(), expected.len());
+    }
+    let before = window.observation().to_vec();
+    let err = window
+        .push(&vec![f32::NAN; proprio_len], &vec![0.0; action_len])
+        .unwrap_err();
+    assert!(err.to_string().contains("history proprioception"), "{err}");
+    assert!(window.fill(&vec![0.0; proprio_len], &[0.0]).is_err());
+    assert_eq!(window.observation(), &before[..], "a refused frame changes nothing");
+}
+
+#[test]
 fn history_refuses_a_non_finite_frame_and_keeps_its_frames() {
     // The student's writer checks only the slices before the history, on the strength of this refusal.
     let mut h = ProprioHistory::new(2, 2, 1);
