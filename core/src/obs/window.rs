@@ -13,8 +13,9 @@ const SLACK_HISTORIES: usize = 3;
 /// buffer's start at every push, the new frame written just before the kept ones; once the window
 /// reaches the start, the kept frames move to the buffer's end, every few dozen pushes. So a step
 /// writes one frame and the head instead of copying the whole history (25 frames, 6.3 KB for the H1)
-/// into the observation, and the observation reads as [`ProprioHistory::write_newest_first`](super::ProprioHistory::write_newest_first) would
-/// write it (tested). Like the ring, it refuses a non-finite frame.
+/// into the observation, and the observation reads as the ring's
+/// [`write_newest_first`](super::ProprioHistory::write_newest_first) would write it (tested). Like the
+/// ring, it refuses a non-finite frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HistoryWindow {
     head_len: usize,
@@ -31,8 +32,7 @@ impl HistoryWindow {
     /// A zero observation of `layout`'s shape (its history all zeros).
     pub fn new(layout: &StudentLayout) -> HistoryWindow {
         let ring = layout.new_history();
-        let history_len = ring.flat_len();
-        let head_len = layout.student.len() - history_len;
+        let (head_len, history_len) = (layout.head_len(), ring.flat_len());
         let data = vec![0.0; head_len + (1 + SLACK_HISTORIES) * history_len];
         HistoryWindow {
             head_len,
