@@ -17,6 +17,7 @@ use hover_core::reward::{FeetTracker, FootEvent, FootState, RewardFunction, Rewa
 use hover_core::robot::RobotModel;
 use hover_core::state::{MotionFrame, RobotState};
 use hover_core::termination::{TerminationCheck, TerminationInput};
+use hover_core::validation::ValidationError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -351,7 +352,10 @@ impl Slot {
             .and_then(|frames_from_engine| self.advance_task(shared, frames_from_engine, penalty_scale));
         let healthy = match result {
             Ok(()) => self.outputs_finite(),
-            Err(EnvError::NonFinite(_)) => false,
+            // A non-finite value anywhere in the step (the observations' writers and the rules refuse one
+            // as invalid: a value beyond `f32`, a blown-up simulation) ends this episode alone; a wrong
+            // length is a fault of the code, and stops the step.
+            Err(EnvError::NonFinite(_) | EnvError::Core(ValidationError::Invalid { .. })) => false,
             Err(e) => return Err(e),
         };
         if !healthy {

@@ -8,6 +8,7 @@ mod env_determinism;
 mod env_episodes;
 mod env_non_finite_actions;
 mod env_observation_sets;
+mod env_overflowing_observations;
 mod env_reward_config_reaches_the_curriculum;
 mod env_scripted_episodes;
 mod env_student_history;
