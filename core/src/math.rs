@@ -154,24 +154,17 @@ impl HeadingTurn {
     /// the heading's forward axis (cos, sin, 0) and to the vertical, then turned into the heading frame,
     /// so the heading is never formed as a quaternion (which takes an arctangent, a sine and a cosine).
     pub fn relative_tan_norm(self, reference: DQuat, robot: DQuat) -> [f64; 6] {
-        let DQuat { x, y, z, w } = reference * robot.conjugate();
-        let x_axis = DVec3::new(
-            w * w + x * x - y * y - z * z,
-            2.0 * (x * y + w * z),
-            2.0 * (x * z - w * y),
-        );
+        let relative = reference * robot.conjugate();
+        // The rotation's x and z columns are its tan-norm; its y column written out the same way.
+        let [xx, xy, xz, zx, zy, zz] = tan_norm(relative);
+        let DQuat { x, y, z, w } = relative;
         let y_axis = DVec3::new(
             2.0 * (x * y - w * z),
             w * w - x * x + y * y - z * z,
             2.0 * (y * z + w * x),
         );
-        let z_axis = DVec3::new(
-            2.0 * (x * z + w * y),
-            2.0 * (y * z - w * x),
-            w * w - x * x - y * y + z * z,
-        );
-        let a = self.apply(self.cos * x_axis + self.sin * y_axis);
-        let b = self.apply(z_axis);
+        let a = self.apply(self.cos * DVec3::new(xx, xy, xz) + self.sin * y_axis);
+        let b = self.apply(DVec3::new(zx, zy, zz));
         [a.x, a.y, a.z, b.x, b.y, b.z]
     }
 

@@ -3,31 +3,34 @@
 //! value. Every value is bit-identical to `Rng::random_range(-1.0..=1.0)` on the same generator, drawn in
 //! the same order, so a batch changes no run.
 
-use rand::Rng;
+use rand::{Fill, Rng};
 
 /// Values drawn per fill of the generator's words (a stack buffer's length).
 const BATCH: usize = 32;
 
 /// Calls `each(index, u)` for `count` draws `u` of U[−1, 1] in `f32`, in order.
 pub fn for_each_f32<R: Rng + ?Sized>(rng: &mut R, count: usize, mut each: impl FnMut(usize, f32)) {
-    let mut words = [0u32; BATCH];
-    for start in (0..count).step_by(BATCH) {
-        let words = &mut words[..BATCH.min(count - start)];
-        rng.fill(words);
-        for (i, &word) in words.iter().enumerate() {
-            each(start + i, f32_from_word(word));
-        }
-    }
+    for_each_word::<u32, R>(rng, count, |i, word| each(i, f32_from_word(word)));
 }
 
 /// Calls `each(index, u)` for `count` draws `u` of U[−1, 1] in `f64`, in order.
 pub fn for_each_f64<R: Rng + ?Sized>(rng: &mut R, count: usize, mut each: impl FnMut(usize, f64)) {
-    let mut words = [0u64; BATCH];
+    for_each_word::<u64, R>(rng, count, |i, word| each(i, f64_from_word(word)));
+}
+
+/// Calls `each(index, word)` for `count` words of the generator, in order, filled [`BATCH`] at a time.
+fn for_each_word<W, R>(rng: &mut R, count: usize, mut each: impl FnMut(usize, W))
+where
+    W: Copy + Default,
+    [W]: Fill,
+    R: Rng + ?Sized,
+{
+    let mut words = [W::default(); BATCH];
     for start in (0..count).step_by(BATCH) {
         let words = &mut words[..BATCH.min(count - start)];
         rng.fill(words);
         for (i, &word) in words.iter().enumerate() {
-            each(start + i, f64_from_word(word));
+            each(start + i, word);
         }
     }
 }
