@@ -46,6 +46,8 @@ pub(crate) struct Shared {
     pub action_scales: Vec<f64>,
     /// The randomisation curriculum's strength before any episode has ended.
     pub initial_randomization_strength: f64,
+    /// Each joint's effort limit (N·m), the scale of its torque noise.
+    pub efforts: Vec<f64>,
 }
 
 /// One environment's outputs of a step, written in place.
@@ -413,11 +415,9 @@ impl Slot {
         let delay = self.episode.randomization.control_delay_physics_steps(decimation);
         let noisy = self.episode.randomization.torque_noise_scale > 0.0;
         if noisy {
-            for noise in self.torque_noise.chunks_exact_mut(model.num_joints()) {
-                self.episode
-                    .randomization
-                    .sample_torque_noise(model, &mut self.rng, noise);
-            }
+            self.episode
+                .randomization
+                .sample_torque_noise(&shared.efforts, &mut self.rng, &mut self.torque_noise);
         }
         // The step's end, and a push due by then, drawn after the torque noise as the generator's order has it.
         self.episode.steps += 1;
@@ -603,14 +603,14 @@ impl Slot {
         }
         if set.reference_action {
             let scale = shared.config.action_scale;
-            for ((dst, q), j) in self
+            for ((dst, q), default) in self
                 .output
                 .reference_action
                 .iter_mut()
                 .zip(&self.next_reference_q)
-                .zip(&shared.model.joints)
+                .zip(&shared.default_q)
             {
-                *dst = ((q - j.default_position) / scale) as f32;
+                *dst = ((q - default) / scale) as f32;
             }
         }
         if set.teacher && !set.critic {
@@ -623,9 +623,14 @@ impl Slot {
         if let Some(window) = self.output.student.as_mut() {
             // The history is already in place (pushed with the step); only the head is written.
             let (state, reference, mask) = (&self.state, &self.reference, &self.episode.mask);
-            shared
-                .student
-                .write_head(state, reference, mask, &self.last_action, window.head_mut())?;
+            shared.student.write_head(
+                &self.proprio,
+                state,
+                reference,
+                mask,
+                &self.last_action,
+                window.head_mut(),
+            )?;
             // Noise that overflows a value ends the episode as any non-finite output does; the config
             // keeps it off the history (`EnvConfig::validate`).
             self.episode

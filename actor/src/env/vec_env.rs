@@ -77,6 +77,7 @@ impl VecEnv {
             default_q: model.default_q(),
             action_scales: config.action_scales(model),
             initial_randomization_strength: randomization_curriculum.strength(),
+            efforts: model.joints.iter().map(|j| j.effort).collect(),
             command,
         };
         let slots = (0..config.num_envs)

@@ -2,6 +2,7 @@
 //! imitation task reads derived once at load (keypoint poses by forward kinematics, velocities by
 //! smoothed finite differences), and sampling at any time by interpolation.
 
+use super::records::{FrameRecords, FrameSample};
 use super::MotionError;
 use crate::cache::prefetch;
 use crate::kinematics::{self, Twist};
@@ -42,15 +43,8 @@ pub struct MotionClip {
     pub weight: f64,
     pub fit: Option<FitReport>,
     frames: ClipFrames,
-    num_keypoints: usize,
-    root_linear_velocities: Vec<DVec3>,
-    root_angular_velocities: Vec<DVec3>,
-    joint_velocities: Vec<Vec<f64>>,
-    /// Flat, `frame * num_keypoints + keypoint`.
-    keypoint_positions: Vec<DVec3>,
-    keypoint_rotations: Vec<DQuat>,
-    keypoint_velocities: Vec<DVec3>,
-    keypoint_angular_velocities: Vec<DVec3>,
+    /// Every frame with what is derived of it, as sampling reads it.
+    records: FrameRecords,
 }
 
 impl MotionClip {
@@ -103,41 +97,36 @@ impl MotionClip {
                 .collect()
         });
 
-        let k = model.num_keypoints();
-        let mut clip = MotionClip {
+        let mut records = FrameRecords::with_capacity(model.num_joints(), model.num_keypoints(), n);
+        for i in 0..n {
+            let root = Pose::new(frames.root_positions[i], frames.root_rotations[i]);
+            let poses = kinematics::body_poses(model, &root, &frames.joint_positions[i]);
+            let twist = Twist {
+                linear: root_linear[i],
+                angular: root_angular[i],
+            };
+            let twists = kinematics::body_twists(model, &poses, twist, &joint_velocities[i]);
+            let angular: Vec<DVec3> = model.keypoints.iter().map(|kp| twists[kp.body].angular).collect();
+            records.push(&FrameSample {
+                root,
+                root_twist: twist,
+                q: &frames.joint_positions[i],
+                qd: &joint_velocities[i],
+                keypoint_positions: &kinematics::keypoint_positions(model, &poses),
+                keypoint_rotations: &kinematics::keypoint_rotations(model, &poses),
+                keypoint_velocities: &kinematics::keypoint_velocities(model, &poses, &twists),
+                keypoint_angular_velocities: &angular,
+            });
+        }
+        Ok(MotionClip {
             name,
             fps,
             looping,
             weight: 1.0,
             fit: None,
-            num_keypoints: k,
-            root_linear_velocities: root_linear,
-            root_angular_velocities: root_angular,
-            joint_velocities,
-            keypoint_positions: Vec::with_capacity(n * k),
-            keypoint_rotations: Vec::with_capacity(n * k),
-            keypoint_velocities: Vec::with_capacity(n * k),
-            keypoint_angular_velocities: Vec::with_capacity(n * k),
             frames,
-        };
-        for i in 0..n {
-            let root = Pose::new(clip.frames.root_positions[i], clip.frames.root_rotations[i]);
-            let poses = kinematics::body_poses(model, &root, &clip.frames.joint_positions[i]);
-            let twist = Twist {
-                linear: clip.root_linear_velocities[i],
-                angular: clip.root_angular_velocities[i],
-            };
-            let twists = kinematics::body_twists(model, &poses, twist, &clip.joint_velocities[i]);
-            clip.keypoint_positions
-                .extend(kinematics::keypoint_positions(model, &poses));
-            clip.keypoint_rotations
-                .extend(kinematics::keypoint_rotations(model, &poses));
-            clip.keypoint_velocities
-                .extend(kinematics::keypoint_velocities(model, &poses, &twists));
-            clip.keypoint_angular_velocities
-                .extend(model.keypoints.iter().map(|kp| twists[kp.body].angular));
-        }
-        Ok(clip)
+            records,
+        })
     }
 
     pub fn num_frames(&self) -> usize {
@@ -160,22 +149,19 @@ impl MotionClip {
 
     /// World keypoint positions of frame `i`, in `model.keypoints` order.
     pub fn keypoint_positions(&self, i: usize) -> &[DVec3] {
-        &self.keypoint_positions[i * self.num_keypoints..(i + 1) * self.num_keypoints]
+        self.records.get(i).keypoint_positions()
     }
 
     pub fn keypoint_rotations(&self, i: usize) -> &[DQuat] {
-        &self.keypoint_rotations[i * self.num_keypoints..(i + 1) * self.num_keypoints]
+        self.records.get(i).keypoint_rotations()
     }
 
     pub fn joint_velocities(&self, i: usize) -> &[f64] {
-        &self.joint_velocities[i]
+        self.records.get(i).qd()
     }
 
     pub fn root_twist(&self, i: usize) -> Twist {
-        Twist {
-            linear: self.root_linear_velocities[i],
-            angular: self.root_angular_velocities[i],
-        }
+        self.records.get(i).root_twist()
     }
 
     /// The two frames around time `t` and the blend between them. Looping clips wrap, others clamp.
@@ -221,65 +207,60 @@ impl MotionClip {
     /// target around the reference needs each policy step, without the keypoints.
     pub fn joint_positions_into(&self, t: f64, out: &mut Vec<f64>) {
         let (i0, i1, a) = self.bracket(t);
-        lerp_into(
-            out,
-            &self.frames.joint_positions[i0],
-            &self.frames.joint_positions[i1],
-            a,
-        );
+        lerp_into(out, self.records.get(i0).q(), self.records.get(i1).q(), a);
     }
 
     /// Starts loading what [`sample_into`](Self::sample_into) at `t` reads (see
     /// [`crate::cache::prefetch`]).
     pub fn prefetch(&self, t: f64) {
         let (i0, i1, _) = self.bracket(t);
-        let k = self.num_keypoints;
-        for i in [i0, i1] {
-            let keypoints = i * k..(i + 1) * k;
-            prefetch(&self.keypoint_positions[keypoints.clone()]);
-            prefetch(&self.keypoint_rotations[keypoints.clone()]);
-            prefetch(&self.keypoint_velocities[keypoints.clone()]);
-            prefetch(&self.keypoint_angular_velocities[keypoints]);
-            prefetch(&self.frames.joint_positions[i]);
-            prefetch(&self.joint_velocities[i]);
-            prefetch(&self.frames.root_positions[i..=i]);
-            prefetch(&self.frames.root_rotations[i..=i]);
-            prefetch(&self.root_linear_velocities[i..=i]);
-            prefetch(&self.root_angular_velocities[i..=i]);
+        prefetch(self.records.get(i0).values());
+        if i1 != i0 {
+            prefetch(self.records.get(i1).values());
         }
     }
 
     /// [`sample`](Self::sample) into an existing frame, reusing its allocations (the per-step path).
     pub fn sample_into(&self, t: f64, out: &mut MotionFrame) {
         let (i0, i1, a) = self.bracket(t);
-        let f = &self.frames;
+        let (f0, f1) = (self.records.get(i0), self.records.get(i1));
+        let (root0, root1) = (f0.root(), f1.root());
         out.root = Pose::new(
-            f.root_positions[i0].lerp(f.root_positions[i1], a),
-            slerp_near(f.root_rotations[i0], f.root_rotations[i1], a),
+            root0.translation.lerp(root1.translation, a),
+            slerp_near(root0.rotation, root1.rotation, a),
         );
+        let (twist0, twist1) = (f0.root_twist(), f1.root_twist());
         out.root_twist = Twist {
-            linear: self.root_linear_velocities[i0].lerp(self.root_linear_velocities[i1], a),
-            angular: self.root_angular_velocities[i0].lerp(self.root_angular_velocities[i1], a),
+            linear: twist0.linear.lerp(twist1.linear, a),
+            angular: twist0.angular.lerp(twist1.angular, a),
         };
-        lerp_into(&mut out.q, &f.joint_positions[i0], &f.joint_positions[i1], a);
-        lerp_into(&mut out.qd, &self.joint_velocities[i0], &self.joint_velocities[i1], a);
-        let k = self.num_keypoints;
-        let (r0, r1) = (i0 * k..(i0 + 1) * k, i1 * k..(i1 + 1) * k);
+        lerp_into(&mut out.q, f0.q(), f1.q(), a);
+        lerp_into(&mut out.qd, f0.qd(), f1.qd(), a);
         // Sized once, then written in place: no capacity check per element on the per-step path.
-        let vec_lerp = |out: &mut Vec<DVec3>, src: &[DVec3]| {
-            out.resize(k, DVec3::ZERO);
-            for ((dst, x), y) in out.iter_mut().zip(&src[r0.clone()]).zip(&src[r1.clone()]) {
+        let vec_lerp = |out: &mut Vec<DVec3>, x: &[DVec3], y: &[DVec3]| {
+            out.resize(x.len(), DVec3::ZERO);
+            for ((dst, x), y) in out.iter_mut().zip(x).zip(y) {
                 *dst = x.lerp(*y, a);
             }
         };
-        vec_lerp(&mut out.keypoint_positions, &self.keypoint_positions);
-        vec_lerp(&mut out.keypoint_velocities, &self.keypoint_velocities);
-        vec_lerp(&mut out.keypoint_angular_velocities, &self.keypoint_angular_velocities);
-        out.keypoint_rotations.resize(k, DQuat::IDENTITY);
-        let rotations = self.keypoint_rotations[r0.clone()]
-            .iter()
-            .zip(&self.keypoint_rotations[r1.clone()]);
-        for (dst, (x, y)) in out.keypoint_rotations.iter_mut().zip(rotations) {
+        vec_lerp(
+            &mut out.keypoint_positions,
+            f0.keypoint_positions(),
+            f1.keypoint_positions(),
+        );
+        vec_lerp(
+            &mut out.keypoint_velocities,
+            f0.keypoint_velocities(),
+            f1.keypoint_velocities(),
+        );
+        vec_lerp(
+            &mut out.keypoint_angular_velocities,
+            f0.keypoint_angular_velocities(),
+            f1.keypoint_angular_velocities(),
+        );
+        let (x, y) = (f0.keypoint_rotations(), f1.keypoint_rotations());
+        out.keypoint_rotations.resize(x.len(), DQuat::IDENTITY);
+        for ((dst, x), y) in out.keypoint_rotations.iter_mut().zip(x).zip(y) {
             *dst = slerp_near(*x, *y, a);
         }
     }

@@ -7,6 +7,9 @@ use super::{MotionClip, MotionError};
 #[derive(Clone, Debug, Default)]
 pub struct MotionLibrary {
     clips: Vec<MotionClip>,
+    /// The running sum of the clips' weights, clip by clip: an episode's draw searches it instead of
+    /// reading every clip (a library of thousands of clips is drawn from at every reset).
+    cumulative_weights: Vec<f64>,
 }
 
 impl MotionLibrary {
@@ -28,6 +31,8 @@ impl MotionLibrary {
                 format!("weight {} is not >= 0", clip.weight),
             ));
         }
+        let total = self.cumulative_weights.last().copied().unwrap_or(0.0);
+        self.cumulative_weights.push(total + clip.weight);
         self.clips.push(clip);
         Ok(())
     }
@@ -47,13 +52,15 @@ impl MotionLibrary {
                 "no clip of the library starts with this prefix",
             ));
         }
-        let clips = self
+        let mut library = MotionLibrary::new();
+        for clip in self
             .clips
             .iter()
             .filter(|c| prefixes.iter().any(|p| c.name.starts_with(p.as_str())))
-            .cloned()
-            .collect();
-        Ok(MotionLibrary { clips })
+        {
+            library.push(clip.clone())?;
+        }
+        Ok(library)
     }
 
     pub fn clips(&self) -> &[MotionClip] {
@@ -133,21 +140,18 @@ impl MotionLibrary {
     /// Draws a clip index with probability proportional to its weight (uniformly when every weight is
     /// zero). `None` for an empty library.
     pub fn sample_clip<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<usize> {
-        if self.clips.is_empty() {
-            return None;
-        }
-        let total: f64 = self.clips.iter().map(|c| c.weight).sum();
+        let total = *self.cumulative_weights.last()?;
         if total <= 0.0 {
             return Some(rng.random_range(0..self.clips.len()));
         }
-        let mut x = rng.random::<f64>() * total;
-        for (i, c) in self.clips.iter().enumerate() {
-            if x < c.weight {
-                return Some(i);
-            }
-            x -= c.weight;
+        let x = rng.random::<f64>() * total;
+        // The first clip whose running sum passes x: a zero-weight clip's sum equals its predecessor's,
+        // so it is never the first.
+        match self.cumulative_weights.partition_point(|&sum| sum <= x) {
+            i if i < self.clips.len() => Some(i),
+            // x rounded up to the total.
+            _ => self.clips.iter().rposition(|c| c.weight > 0.0),
         }
-        self.clips.iter().rposition(|c| c.weight > 0.0)
     }
 
     /// Draws the start of an episode: a clip by weight and a start time uniform over the clip (reference
@@ -210,6 +214,37 @@ mod tests {
         assert_eq!(counts[0], 0);
         let ratio = counts[2] as f64 / counts[1] as f64;
         assert!((2.6..3.4).contains(&ratio), "{counts:?}");
+    }
+
+    /// The draw searches the running sums of the weights; it picks the clip that walking the clips and
+    /// subtracting each weight picks, zero weights (first, between and last) included.
+    #[test]
+    fn a_draw_by_running_sums_picks_the_clip_a_walk_over_the_weights_picks() {
+        let weights = [0.0, 1.0, 3.0, 0.0, 2.5, 0.5, 0.0];
+        let mut lib = MotionLibrary::new();
+        for (clip, &weight) in builtin::library().clips().iter().zip(&weights) {
+            let mut clip = clip.clone();
+            clip.weight = weight;
+            lib.push(clip).unwrap();
+        }
+        let walk = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let mut x = rng.random::<f64>() * weights.iter().sum::<f64>();
+            for (i, w) in weights.iter().enumerate() {
+                if x < *w {
+                    return i;
+                }
+                x -= w;
+            }
+            unreachable!("x is below the total")
+        };
+        let (mut searched, mut walked) = (
+            rand_chacha::ChaCha8Rng::seed_from_u64(5),
+            rand_chacha::ChaCha8Rng::seed_from_u64(5),
+        );
+        for _ in 0..10_000 {
+            assert_eq!(lib.sample_clip(&mut searched), Some(walk(&mut walked)));
+        }
+        assert_eq!(MotionLibrary::new().sample_clip(&mut searched), None);
     }
 
     #[test]

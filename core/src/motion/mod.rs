@@ -15,6 +15,7 @@ mod library;
 pub mod mapping;
 pub mod npy;
 pub mod npz;
+mod records;
 pub mod retarget;
 mod source;
 

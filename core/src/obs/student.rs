@@ -117,7 +117,10 @@ impl StudentLayout {
             input.history.frame_len(),
         )?;
         let (head, history) = out.split_at_mut(self.head_len());
-        self.write_head(input.robot, input.reference, input.mask, input.last_action, head)?;
+        let (proprio, rest) = head.split_at_mut(self.proprioception.len());
+        self.write_proprioception(input.robot, proprio)?;
+        self.write_head_after_proprioception(input.robot, input.reference, input.mask, input.last_action, rest)?;
+        self.student.check_finite(head)?;
         input.history.write_newest_first(history)
     }
 
@@ -126,10 +129,13 @@ impl StudentLayout {
         self.student.len() - self.history_length * (self.proprioception.len() + self.default_q.len())
     }
 
-    /// Writes the student observation's head, everything before the history: the proprioception, the
-    /// masked command, the mask and the last action (for a history kept in place, [`super::HistoryWindow`]).
+    /// Writes the student observation's head, everything before the history: the proprioception (as
+    /// [`write_proprioception`](Self::write_proprioception) wrote it for `robot`: the environment writes
+    /// it once a step, for the history's frame too), the masked command, the mask and the last action (for
+    /// a history kept in place, [`super::HistoryWindow`]).
     pub fn write_head(
         &self,
+        proprioception: &[f32],
         robot: &RobotState,
         reference: &MotionFrame,
         mask: &CommandMask,
@@ -137,16 +143,29 @@ impl StudentLayout {
         out: &mut [f32],
     ) -> Result<(), ValidationError> {
         check_len("student head output", self.head_len(), out.len())?;
-        let nj = self.default_q.len();
-        check_len("last_action", nj, last_action.len())?;
+        check_len("proprioception", self.proprioception.len(), proprioception.len())?;
         let (proprio, rest) = out.split_at_mut(self.proprioception.len());
-        self.write_proprioception(robot, proprio)?;
-        let (command, rest) = rest.split_at_mut(self.command.value_len());
+        proprio.copy_from_slice(proprioception);
+        self.write_head_after_proprioception(robot, reference, mask, last_action, rest)?;
+        // The history's frames are finite (its keepers refuse any other), so only the head is checked.
+        self.student.check_finite(out)
+    }
+
+    /// The head after its proprioception: the masked command, the mask and the last action.
+    fn write_head_after_proprioception(
+        &self,
+        robot: &RobotState,
+        reference: &MotionFrame,
+        mask: &CommandMask,
+        last_action: &[f32],
+        out: &mut [f32],
+    ) -> Result<(), ValidationError> {
+        check_len("last_action", self.default_q.len(), last_action.len())?;
+        let (command, rest) = out.split_at_mut(self.command.value_len());
         write_masked_command(&self.command, &CommandInput::new(robot, reference), mask, command)?;
         let (mask_out, last_action_out) = rest.split_at_mut(self.command.num_elements());
         mask.write_f32(mask_out)?;
         last_action_out.copy_from_slice(last_action);
-        // The history's frames are finite (its keepers refuse any other), so only the head is checked.
-        self.student.check_finite(out)
+        Ok(())
     }
 }

@@ -78,12 +78,15 @@ impl EpisodeRandomization {
         DVec3::new(rng.random_range(-m..=m), rng.random_range(-m..=m), 0.0)
     }
 
-    /// Per-joint torque noise for one physics step: `U(−1, 1) · scale · effort`.
-    pub fn sample_torque_noise<R: Rng + ?Sized>(&self, model: &RobotModel, rng: &mut R, out: &mut [f64]) {
-        if self.torque_noise_scale > 0.0 {
-            let count = out.len().min(model.joints.len());
-            symmetric_noise::for_each_f64(rng, count, |i, u| {
-                out[i] = u * self.torque_noise_scale * model.joints[i].effort;
+    /// Torque noise for consecutive physics steps, `U(−1, 1) · scale · effort` per joint: `out` holds one
+    /// joint vector after another, `efforts` one per joint. One batch for every step of a policy step
+    /// draws the same values as a call per step.
+    pub fn sample_torque_noise<R: Rng + ?Sized>(&self, efforts: &[f64], rng: &mut R, out: &mut [f64]) {
+        if self.torque_noise_scale > 0.0 && !efforts.is_empty() {
+            let mut joint = 0;
+            symmetric_noise::for_each_f64(rng, out.len(), |i, u| {
+                out[i] = u * self.torque_noise_scale * efforts[joint];
+                joint = if joint + 1 == efforts.len() { 0 } else { joint + 1 };
             });
         } else {
             out.fill(0.0);

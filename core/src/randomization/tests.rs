@@ -39,9 +39,9 @@ fn samples_respect_their_ranges() {
         assert_eq!(e.push_interval_s, Some(5.0));
         let push = e.sample_push(&mut rng);
         assert!(push.x.abs() <= 1.0 && push.y.abs() <= 1.0 && push.z == 0.0);
-        let mut noise = [0.0; 19];
-        e.sample_torque_noise(&model, &mut rng, &mut noise);
-        for (n, j) in noise.iter().zip(&model.joints) {
+        let mut noise = [0.0; 2 * 19];
+        e.sample_torque_noise(&efforts(&model), &mut rng, &mut noise);
+        for (n, j) in noise.iter().zip(model.joints.iter().cycle()) {
             assert!(n.abs() <= e.torque_noise_scale * j.effort);
         }
         assert_eq!(e.observation_noise.get("projected_gravity"), Some(&0.05));
@@ -61,8 +61,36 @@ fn disabled_randomisation_is_the_identity() {
     assert_eq!(e, identity);
     assert_eq!(e.sample_push(&mut rng), DVec3::ZERO);
     let mut noise = [1.0; 19];
-    e.sample_torque_noise(&model, &mut rng, &mut noise);
+    e.sample_torque_noise(&efforts(&model), &mut rng, &mut noise);
     assert_eq!(noise, [0.0; 19]);
+}
+
+fn efforts(model: &RobotModel) -> Vec<f64> {
+    model.joints.iter().map(|j| j.effort).collect()
+}
+
+/// The environment draws a policy step's torque noise for all its physics steps at once: the values are
+/// those of one draw per physics step, so the batch changes no run.
+#[test]
+fn torque_noise_for_several_steps_at_once_is_one_step_after_another() {
+    let model = RobotModel::h1();
+    let e = sample_episode(
+        &RandomizationConfig::default(),
+        &model,
+        &mut ChaCha8Rng::seed_from_u64(4),
+    )
+    .unwrap();
+    let efforts = efforts(&model);
+    let (mut batched, mut stepwise) = (ChaCha8Rng::seed_from_u64(9), ChaCha8Rng::seed_from_u64(9));
+    for _ in 0..5 {
+        let mut all = vec![0.0; 4 * 19];
+        e.sample_torque_noise(&efforts, &mut batched, &mut all);
+        for step in all.chunks_exact(19) {
+            let mut one = [0.0; 19];
+            e.sample_torque_noise(&efforts, &mut stepwise, &mut one);
+            assert_eq!(step, one);
+        }
+    }
 }
 
 #[test]
