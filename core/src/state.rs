@@ -79,4 +79,12 @@ impl MotionFrame {
             qd: self.qd.clone(),
         }
     }
+
+    /// [`robot_state`](Self::robot_state) into an existing state, reusing its allocations.
+    pub fn robot_state_into(&self, out: &mut RobotState) {
+        out.root = self.root;
+        out.root_twist = self.root_twist;
+        out.q.clone_from(&self.q);
+        out.qd.clone_from(&self.qd);
+    }
 }

@@ -156,6 +156,8 @@ pub(crate) struct Slot {
     body_twists: Vec<Twist>,
     /// The randomisation curriculum's strength for the episodes this environment starts.
     randomization_strength: f64,
+    /// The engine's parameters of the episode (kept for their allocations).
+    physics_params: PhysicsParams,
     pub output: SlotOutput,
     pub timing: SlotTiming,
 }
@@ -240,6 +242,7 @@ impl Slot {
             body_poses: Vec::with_capacity(model.bodies.len()),
             body_twists: Vec::with_capacity(model.bodies.len()),
             randomization_strength: shared.initial_randomization_strength,
+            physics_params: PhysicsParams::nominal(model),
             output: SlotOutput::new(shared),
             timing: SlotTiming::default(),
         };
@@ -281,21 +284,23 @@ impl Slot {
         mask: Option<CommandMask>,
     ) -> Result<(), EnvError> {
         let model = &shared.model;
-        let randomization = shared
+        // The episode's draws go into the last episode's buffers: an environment resets every few dozen
+        // steps.
+        let randomization = &mut self.episode.randomization;
+        shared
             .randomizer
-            .sample_scaled(&mut self.rng, self.randomization_strength);
-        let params = PhysicsParams {
-            friction: randomization.friction_scale,
-            mass_scales: randomization.mass_scales.clone(),
-            torso_com_offset: randomization.torso_com_offset,
-            stiffness_scales: randomization.kp_scales.clone(),
-            damping_scales: randomization.kd_scales.clone(),
-        };
+            .sample_scaled_into(&mut self.rng, self.randomization_strength, randomization);
+        let params = &mut self.physics_params;
+        params.friction = randomization.friction_scale;
+        params.mass_scales.clone_from(&randomization.mass_scales);
+        params.torso_com_offset = randomization.torso_com_offset;
+        params.stiffness_scales.clone_from(&randomization.kp_scales);
+        params.damping_scales.clone_from(&randomization.kd_scales);
         shared.library.clips()[clip].sample_into(start_time, &mut self.reference);
-        self.state = self.reference.robot_state();
+        self.reference.robot_state_into(&mut self.state);
         self.torque_noise.fill(0.0);
         let engine_started = Instant::now();
-        self.sim.set_physics_params(&params)?;
+        self.sim.set_physics_params(&self.physics_params)?;
         self.sim
             .set_joint_torque_offsets(&self.torque_noise[..model.num_joints()])?;
         // Setting the state keeps the world (and its contact cache) instead of rebuilding it: a rebuild per
@@ -308,26 +313,26 @@ impl Slot {
         self.timing.physics += engine_started.elapsed();
         self.finish_body_frames(model, from_engine);
         let mask = mask.unwrap_or_else(|| shared.masks.sample(&mut self.rng));
-        let noise = &randomization.observation_noise;
-        let next_push_s = randomization.push_interval_s;
-        self.episode = Episode {
-            clip,
-            start_time,
-            steps: 0,
-            obs_noise: ObsNoise::new(&shared.student.student, noise)?,
-            stats: EpisodeStats::started(clip, mask.count_on(), &randomization),
-            mask,
-            randomization,
-            next_push_s,
-            distance_checked_from_step: 0,
-        };
+        let episode = &mut self.episode;
+        episode
+            .obs_noise
+            .set(&shared.student.student, &episode.randomization.observation_noise)?;
+        episode.clip = clip;
+        episode.start_time = start_time;
+        episode.steps = 0;
+        episode.stats = EpisodeStats::started(clip, mask.count_on());
+        episode.mask = mask;
+        episode.next_push_s = episode.randomization.push_interval_s;
+        episode.distance_checked_from_step = 0;
         self.last_action.fill(0.0);
         self.previous_qd.copy_from_slice(&self.state.qd);
         let decimation = shared.config.sim.decimation as u32;
         let delay = self.episode.randomization.control_delay_physics_steps(decimation);
         let reach = delayed_targets_age(delay, 0, decimation) as usize;
-        self.previous_targets.clear();
-        self.previous_targets.extend((0..reach).map(|_| self.state.q.clone()));
+        self.previous_targets.resize_with(reach, Vec::new);
+        for targets in &mut self.previous_targets {
+            targets.clone_from(&self.state.q);
+        }
         self.feet.reset();
         // The new episode has no contact history yet: the critic must not see the last episode's forces.
         self.body_forces.fill(DVec3::ZERO);

@@ -1,6 +1,5 @@
 //! Episode statistics: what each finished episode reports for logging and evaluation.
 
-use hover_core::randomization::EpisodeRandomization;
 use hover_core::reward::{RewardBreakdown, NUM_REWARD_TERMS};
 use hover_core::termination::EpisodeEnd;
 
@@ -30,16 +29,13 @@ pub struct EpisodeStats {
     pub mode_switches: u32,
     pub reason: EndReason,
     pub non_finite: bool,
-    /// The physics and noise the episode ran with.
-    pub randomization: Option<EpisodeRandomization>,
 }
 
 impl EpisodeStats {
-    pub(crate) fn started(clip: usize, mask_elements: usize, randomization: &EpisodeRandomization) -> EpisodeStats {
+    pub(crate) fn started(clip: usize, mask_elements: usize) -> EpisodeStats {
         EpisodeStats {
             clip,
             mask_elements,
-            randomization: Some(randomization.clone()),
             ..EpisodeStats::default()
         }
     }

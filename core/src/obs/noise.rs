@@ -46,6 +46,25 @@ impl ObsNoise {
         })
     }
 
+    /// [`new`](Self::new) in place: where the same slices are noisy as before, every one of them (an
+    /// environment's episodes draw new amplitudes for the configured slices), only the amplitudes change.
+    pub fn set(&mut self, layout: &ObsLayout, scales: &BTreeMap<String, f64>) -> Result<(), ValidationError> {
+        let same_slices = self.len == layout.len()
+            && scales.len() == self.ranges.len()
+            && scales
+                .iter()
+                .zip(&self.ranges)
+                .all(|((name, &scale), (kept, _, _))| name == kept && scale.is_finite() && scale > 0.0);
+        if !same_slices {
+            *self = ObsNoise::new(layout, scales)?;
+            return Ok(());
+        }
+        for ((_, _, amplitude), &scale) in self.ranges.iter_mut().zip(scales.values()) {
+            *amplitude = scale as f32;
+        }
+        Ok(())
+    }
+
     pub fn is_none(&self) -> bool {
         self.ranges.is_empty()
     }

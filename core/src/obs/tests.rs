@@ -352,6 +352,35 @@ fn observation_noise_touches_only_its_slices_within_its_amplitude() {
     assert!(ObsNoise::none(&layout.student).is_none());
 }
 
+/// An environment sets each episode's noise in place; whatever the scales before, the result is the
+/// noise `ObsNoise::new` makes of the new scales, and bad scales are refused as `new` refuses them.
+#[test]
+fn observation_noise_set_in_place_is_the_noise_made_afresh() {
+    let layout = StudentLayout::new(&RobotModel::h1()).student;
+    let scales = |entries: &[(&str, f64)]| -> BTreeMap<String, f64> {
+        entries.iter().map(|&(name, scale)| (name.to_string(), scale)).collect()
+    };
+    let sequence = [
+        scales(&[("projected_gravity", 0.05), ("joint_velocities", 0.5)]),
+        scales(&[("projected_gravity", 0.01), ("joint_velocities", 0.25)]),
+        scales(&[("projected_gravity", 0.01)]),
+        scales(&[("projected_gravity", 0.0), ("joint_velocities", 0.25)]),
+        scales(&[]),
+        scales(&[("joint_positions", 0.01), ("joint_velocities", 0.25)]),
+    ];
+    let mut noise = ObsNoise::none(&layout);
+    for scales in &sequence {
+        noise.set(&layout, scales).unwrap();
+        assert_eq!(noise, ObsNoise::new(&layout, scales).unwrap(), "{scales:?}");
+    }
+    for bad in [
+        scales(&[("gravity", 0.05), ("joint_velocities", 0.25)]),
+        scales(&[("joint_positions", -0.01), ("joint_velocities", 0.25)]),
+    ] {
+        assert_eq!(noise.set(&layout, &bad), Err(ObsNoise::new(&layout, &bad).unwrap_err()));
+    }
+}
+
 #[test]
 fn teacher_layout_requires_the_root_as_first_keypoint() {
     let mut model = RobotModel::h1();

@@ -144,6 +144,27 @@ impl EpisodeRandomizer {
     /// moved from its identity towards the full draw by that fraction (0: the nominal robot, 1:
     /// [`Self::sample`]). The generator advances by the same draws whatever the strength.
     pub fn sample_scaled<R: Rng + ?Sized>(&self, rng: &mut R, strength: f64) -> EpisodeRandomization {
+        let mut episode = EpisodeRandomization {
+            friction_scale: 1.0,
+            mass_scales: vec![1.0; self.num_bodies],
+            torso_body: self.torso_body,
+            torso_com_offset: DVec3::ZERO,
+            kp_scales: vec![1.0; self.num_joints],
+            kd_scales: vec![1.0; self.num_joints],
+            control_delay_steps: 0,
+            control_delay_unit: DelayUnit::default(),
+            torque_noise_scale: 0.0,
+            push_interval_s: None,
+            push_max_velocity: 0.0,
+            observation_noise: BTreeMap::new(),
+        };
+        self.sample_scaled_into(rng, strength, &mut episode);
+        episode
+    }
+
+    /// [`sample_scaled`](Self::sample_scaled) into an earlier draw, reusing its allocations (an
+    /// environment draws one at every reset).
+    pub fn sample_scaled_into<R: Rng + ?Sized>(&self, rng: &mut R, strength: f64, out: &mut EpisodeRandomization) {
         let c = &self.config;
         let s = strength.clamp(0.0, 1.0);
         let draw = |r: &Ranged, rng: &mut R, identity: f64| {
@@ -153,47 +174,44 @@ impl EpisodeRandomizer {
                 identity
             }
         };
-        let friction_scale = draw(&c.friction, rng, 1.0);
-        let mut mass_scales = vec![1.0; self.num_bodies];
+        out.friction_scale = draw(&c.friction, rng, 1.0);
+        out.mass_scales.clear();
+        out.mass_scales.resize(self.num_bodies, 1.0);
         for &b in &self.mass_bodies {
-            mass_scales[b] = draw(&c.link_mass, rng, 1.0);
+            out.mass_scales[b] = draw(&c.link_mass, rng, 1.0);
         }
-        let torso_com_offset = DVec3::new(
+        out.torso_body = self.torso_body;
+        out.torso_com_offset = DVec3::new(
             draw(&c.torso_com, rng, 0.0),
             draw(&c.torso_com, rng, 0.0),
             draw(&c.torso_com, rng, 0.0),
         );
-        let kp_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
-        let kd_scales = (0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)).collect();
-        let control_delay_steps = if c.control_delay.enabled {
+        for scales in [&mut out.kp_scales, &mut out.kd_scales] {
+            scales.clear();
+            scales.extend((0..self.num_joints).map(|_| draw(&c.pd_gains, rng, 1.0)));
+        }
+        out.control_delay_steps = if c.control_delay.enabled {
             let full = rng.random_range(c.control_delay.min_steps..=c.control_delay.max_steps);
             (s * f64::from(full)).round() as u32
         } else {
             0
         };
+        out.control_delay_unit = c.control_delay.unit;
         let pushes = c.push.enabled && s > 0.0;
-        let torque_noise_scale = draw(&c.torque_noise, rng, 0.0);
-        EpisodeRandomization {
-            friction_scale,
-            mass_scales,
-            torso_body: self.torso_body,
-            torso_com_offset,
-            kp_scales,
-            kd_scales,
-            control_delay_steps,
-            control_delay_unit: c.control_delay.unit,
-            torque_noise_scale,
-            push_interval_s: pushes.then_some(c.push.interval_s),
-            push_max_velocity: if pushes { s * c.push.max_velocity } else { 0.0 },
-            observation_noise: if c.observation_noise.enabled && s > 0.0 {
-                c.observation_noise
-                    .scales
-                    .iter()
-                    .map(|(k, v)| (k.clone(), s * v))
-                    .collect()
-            } else {
-                BTreeMap::new()
-            },
+        out.torque_noise_scale = draw(&c.torque_noise, rng, 0.0);
+        out.push_interval_s = pushes.then_some(c.push.interval_s);
+        out.push_max_velocity = if pushes { s * c.push.max_velocity } else { 0.0 };
+        let scales = &c.observation_noise.scales;
+        let noise = &mut out.observation_noise;
+        if !(c.observation_noise.enabled && s > 0.0) {
+            noise.clear();
+        } else if noise.keys().eq(scales.keys()) {
+            // The same slices as the last draw: new amplitudes, no new names.
+            for (amplitude, scale) in noise.values_mut().zip(scales.values()) {
+                *amplitude = s * scale;
+            }
+        } else {
+            *noise = scales.iter().map(|(k, v)| (k.clone(), s * v)).collect();
         }
     }
 }

@@ -161,3 +161,22 @@ fn delayed_targets_age_counts_policy_steps_back() {
     assert_eq!(DelayUnit::PolicySteps.physics_steps(3, 4), 12);
     assert_eq!(DelayUnit::PhysicsSteps.physics_steps(3, 4), 3);
 }
+
+/// An environment draws each episode's randomisation over its last one: the draw is the one a fresh
+/// `sample_scaled` makes, whatever was drawn before, at every strength (the noise's slices dropped at
+/// strength 0 and back after it).
+#[test]
+fn a_draw_over_an_earlier_one_is_the_draw_made_afresh() {
+    let model = RobotModel::h1();
+    let randomizer = EpisodeRandomizer::new(&RandomizationConfig::default(), &model).unwrap();
+    let (mut over, mut fresh) = (ChaCha8Rng::seed_from_u64(6), ChaCha8Rng::seed_from_u64(6));
+    let mut episode = EpisodeRandomization::identity(&model);
+    for strength in [1.0, 0.5, 0.0, 0.25, 1.0, 1.0] {
+        randomizer.sample_scaled_into(&mut over, strength, &mut episode);
+        assert_eq!(
+            episode,
+            randomizer.sample_scaled(&mut fresh, strength),
+            "strength {strength}"
+        );
+    }
+}
