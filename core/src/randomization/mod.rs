@@ -47,13 +47,17 @@ pub struct EpisodeRandomization {
 impl EpisodeRandomization {
     /// The nominal robot.
     pub fn identity(model: &RobotModel) -> EpisodeRandomization {
+        Self::identity_of(model.bodies.len(), model.num_joints())
+    }
+
+    fn identity_of(num_bodies: usize, num_joints: usize) -> EpisodeRandomization {
         EpisodeRandomization {
             friction_scale: 1.0,
-            mass_scales: vec![1.0; model.bodies.len()],
+            mass_scales: vec![1.0; num_bodies],
             torso_body: 0,
             torso_com_offset: DVec3::ZERO,
-            kp_scales: vec![1.0; model.num_joints()],
-            kd_scales: vec![1.0; model.num_joints()],
+            kp_scales: vec![1.0; num_joints],
+            kd_scales: vec![1.0; num_joints],
             control_delay_steps: 0,
             control_delay_unit: DelayUnit::default(),
             torque_noise_scale: 0.0,
@@ -144,20 +148,7 @@ impl EpisodeRandomizer {
     /// moved from its identity towards the full draw by that fraction (0: the nominal robot, 1:
     /// [`Self::sample`]). The generator advances by the same draws whatever the strength.
     pub fn sample_scaled<R: Rng + ?Sized>(&self, rng: &mut R, strength: f64) -> EpisodeRandomization {
-        let mut episode = EpisodeRandomization {
-            friction_scale: 1.0,
-            mass_scales: vec![1.0; self.num_bodies],
-            torso_body: self.torso_body,
-            torso_com_offset: DVec3::ZERO,
-            kp_scales: vec![1.0; self.num_joints],
-            kd_scales: vec![1.0; self.num_joints],
-            control_delay_steps: 0,
-            control_delay_unit: DelayUnit::default(),
-            torque_noise_scale: 0.0,
-            push_interval_s: None,
-            push_max_velocity: 0.0,
-            observation_noise: BTreeMap::new(),
-        };
+        let mut episode = EpisodeRandomization::identity_of(self.num_bodies, self.num_joints);
         self.sample_scaled_into(rng, strength, &mut episode);
         episode
     }
